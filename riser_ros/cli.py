@@ -140,9 +140,11 @@ def _sim_recorder(cfg, args: argparse.Namespace):
         if i == 0:
             record_inputs(sim, t)
             rec.write_scalar("top_tension", t, sim.top_tension)
+        fat = result.fatigue.get(i)
         rec.write_outputs(t, result.displacement[i], result.bending_moment[i],
                           result.tension[i, :, 0], result.tension[i, :, 1],
-                          sim_time_ns=int(round(result.time[i] * 1e9)))
+                          sim_time_ns=int(round(result.time[i] * 1e9)),
+                          fatigue=None if fat is None else fat.as_array())
 
     def on_event(sim: Simulator, ev: InputEvent) -> None:
         t = stamp_ns(sim.time)

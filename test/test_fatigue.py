@@ -16,12 +16,12 @@ from riser_ros.model.fatigue import (
     dirlik_damage_rate,
     dirlik_damage_rate_of_record,
     hot_spot_damage,
-    hot_spot_stress,
     life_years,
     rainflow_cycles,
     rainflow_damage,
     spectral_moments,
 )
+from riser_ros.model.fatigue_monitor import HotSpots
 from riser_ros.model.sn_curves import SNCurve, dnv_classes, dnv_curve, user_curve
 
 MPA = 1.0e6
@@ -100,17 +100,17 @@ def test_hot_spot_stress_of_tension_and_bending():
     inertia = math.pi / 64 * (d**4 - (d - 2 * t) ** 4)
     tension = np.array([[1e5, 2e5, 0.0]])  # (n_t = 1, n_nodes = 3)
     moments = np.array([[[0.0, 0.0], [1e4, 0.0], [1e4, 1e4]]])
-    s = hot_spot_stress(tension, moments, area, inertia, d, n_points=8, scf=1.5,
-                        thickness=0.032, thickness_ref=0.025, thickness_exponent=0.25)
+    f = 1.5 * (0.032 / 0.025) ** 0.25  # SCF (t / t_ref)^k
+    spots = HotSpots(area, inertia, d, n_points=8, factor=f, thickness=0.032)
+    s = spots.stress(tension, moments)
     assert s.shape == (1, 3, 8)
-    f = 1.5 * (0.032 / 0.025) ** 0.25
     assert s[0, 0] == pytest.approx(np.full(8, f * 1e5 / area), rel=1e-12)
     bend = 1e4 * d / 2 / inertia
     assert s[0, 1, 0] == pytest.approx(f * (2e5 / area + bend), rel=1e-12)
     assert s[0, 1, 2] == pytest.approx(f * 2e5 / area, rel=1e-9)  # theta = 90 deg: neutral axis
     assert np.argmax(s[0, 2]) == 1 and s[0, 2, 1] == pytest.approx(f * math.sqrt(2) * bend, rel=1e-12)
     # Without a time axis the shapes follow.
-    assert hot_spot_stress(tension[0], moments[0], area, inertia, d).shape == (3, 8)
+    assert spots.stress(tension[0], moments[0]).shape == (3, 8)
 
 
 def test_rainflow_gives_the_astm_e1049_example_table():

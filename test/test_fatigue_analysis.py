@@ -148,10 +148,10 @@ def test_a_user_curve_replaces_the_class(tmp_path):
 
 
 def test_fatigue_keys_are_validated_and_the_structural_diameter_defaults_to_d_o():
-    from riser_ros.analysis.fatigue import structural_diameter
     from riser_ros.model import ConfigError
-    assert structural_diameter(Config()) == Config().riser.outer_diameter
-    assert structural_diameter(_config()) == D_S
+    from riser_ros.model.effective_tension import LineProperties
+    assert LineProperties.from_config(Config()).structural_diameter == Config().riser.outer_diameter
+    assert LineProperties.from_config(_config()).structural_diameter == D_S
     for key, value, match in (("fatigue.environment", "brine", "air, seawater_cp"),
                               ("fatigue.sn_curve", "Z9", "B1"),
                               ("fatigue.sn_user", [12.0, 3.0, 15.0], "log_a1, m1"),

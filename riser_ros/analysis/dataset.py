@@ -32,8 +32,9 @@ __all__ = ["OUTPUT_COLUMNS", "Series", "Recovery", "Dataset",
            "load_dataset", "topic_key", "config_from_text"]
 
 #: Output topics and their columns per node: displacements u, v, w [m]; bending moments
-#: M_x, M_y [N m]; tension effective, wall [N].
-OUTPUT_COLUMNS = {"displacements": 3, "bending_moments": 2, "tension": 2}
+#: M_x, M_y [N m]; tension effective, wall [N]; live fatigue damage rate [1/year], damage [-],
+#: hot-spot angle [deg].
+OUTPUT_COLUMNS = {"displacements": 3, "bending_moments": 2, "tension": 2, "fatigue": 3}
 _SCALAR_INPUTS = ("flow_rate", "top_tension")
 _PROGRESS_EVERY = 2048
 
@@ -81,7 +82,7 @@ class Dataset:
     """A loaded recording. Times are [s] from ``t0_ns`` (the earliest log time in the file).
 
     outputs: ``displacements`` (n_s, n, 3) [m], ``bending_moments`` (n_s, n, 2) [N m],
-    ``tension`` (n_s, n, 2) [N] (those present); current (k, 2) [m/s]; current_profile
+    ``tension`` (n_s, n, 2) [N], ``fatigue`` (n_f, n, 3) [1/year, -, deg] (those present); current (k, 2) [m/s]; current_profile
     times (k,) [s] with tables (K, 3) [m, m/s, m/s]; flow_rate [m^3/s]; top_tension [N];
     vessel_offset (k, 2) [m];
     elevation (n,) [m]; counts: messages per recorded topic name.

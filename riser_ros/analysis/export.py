@@ -2,7 +2,8 @@
 
 Output topics get per-node columns, node index zero-padded to three digits (more if needed):
 ``displacements`` -> u_000, v_000, w_000, u_001, ... [m]; ``bending_moments`` -> mx_000,
-my_000, ... [N m]; ``tension`` -> te_000 (effective), tw_000 (wall), ... [N]. Inputs:
+my_000, ... [N m]; ``tension`` -> te_000 (effective), tw_000 (wall), ... [N]; ``fatigue`` ->
+damage_rate_000 [1/year], damage_000 [-], angle_000 [deg], ... Inputs:
 ``current`` -> cx, cy [m/s]; ``flow_rate`` [m^3/s]; ``top_tension`` [N]. Times are seconds
 from the start of the recording.
 """
@@ -19,7 +20,7 @@ from .progress import TextProgress
 __all__ = ["CSV_TOPICS", "csv_columns", "export_csv"]
 
 _OUTPUT_NAMES = {"displacements": ("u", "v", "w"), "bending_moments": ("mx", "my"),
-                 "tension": ("te", "tw")}
+                 "tension": ("te", "tw"), "fatigue": ("damage_rate", "damage", "angle")}
 _INPUT_NAMES = {"current": ("cx", "cy"), "flow_rate": ("flow_rate",),
                 "top_tension": ("top_tension",), "vessel_offset": ("offset_x", "offset_y")}
 #: Topics that can be exported.

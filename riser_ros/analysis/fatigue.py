@@ -3,7 +3,7 @@
 From a loaded recording's bending moments (n_s, n_nodes, 2) [N m] and wall tension
 (n_s, n_nodes) [N] (held onto the moment samples; the static wall tension when no tension was
 recorded), :func:`fatigue_of` forms the stress at ``fatigue.circumferential_points`` hot spots
-round the outer fibre of the structural wall (:func:`riser_ros.model.fatigue.hot_spot_stress`:
+round the outer fibre of the structural wall (:class:`riser_ros.model.fatigue_monitor.HotSpots`:
 wall area A_s = EA/E, second moment I = EI/E, diameter D_s = ``riser.structural_outer_diameter``
 or, when that is negative, ``riser.outer_diameter``), counts each hot spot's cycles by rainflow
 and sums Miner's damage on the configured S-N curve, over the samples after the statistics'
@@ -19,29 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.config import Config
-from ..model.effective_tension import LineProperties
-from ..model.fatigue import (SECONDS_PER_YEAR, hot_spot_angles, hot_spot_stress, life_years,
-                             rainflow_cycles, thickness_factor)
+from ..model.fatigue import SECONDS_PER_YEAR, life_years, rainflow_cycles
+from ..model.fatigue_monitor import HotSpots, curve_of
 from ..model.response import statistics_window
-from ..model.sn_curves import SNCurve, dnv_curve, user_curve
 from .dataset import Dataset
 
-__all__ = ["FatigueResult", "curve_of", "structural_diameter", "fatigue_of"]
-
-
-def curve_of(cfg: Config) -> SNCurve:
-    """The S-N curve of ``cfg.fatigue``: the user curve when ``sn_user`` is given, else the
-    DNV-RP-C203 class ``sn_curve`` in ``environment``."""
-    f = cfg.fatigue
-    if f.sn_user:
-        return user_curve(dict(zip(("log_a1", "m1", "log_a2", "m2", "n_switch"), f.sn_user)))
-    return dnv_curve(f.sn_curve, f.environment)
-
-
-def structural_diameter(cfg: Config) -> float:
-    """D_s [m]: riser.structural_outer_diameter, or riser.outer_diameter when it is negative."""
-    d = cfg.riser.structural_outer_diameter
-    return cfg.riser.outer_diameter if d < 0 else d
+__all__ = ["FatigueResult", "fatigue_of", "fatigue_of_arrays"]
 
 
 @dataclass
@@ -103,47 +86,55 @@ def fatigue_of(ds: Dataset, cfg: Config | None = None,
     recorded config); line properties always from the recorded config. Skips ``transient``
     [s] (default analysis.transient) by statistics_window. None without moments or with fewer
     than two samples in the window."""
-    rec = ds.config
-    cfg = rec if cfg is None else cfg
     mom = ds.output("bending_moments")
     if mom is None or mom.time.size < 2:
         return None
+    wall = _wall_tension(ds, mom.time, mom.values.shape[1])
+    return fatigue_of_arrays(ds.config, ds.elevation, mom.time, mom.values, wall, cfg,
+                             transient)
+
+
+def fatigue_of_arrays(rec: Config, elevation: np.ndarray, time: np.ndarray,
+                      moments: np.ndarray, wall: np.ndarray, cfg: Config | None = None,
+                      transient: float | None = None) -> FatigueResult | None:
+    """:func:`fatigue_of` on arrays (a run held in memory, e.g. a sweep's case): elevation
+    (n,) [m]; time (n_s,) [s]; moments (n_s, n, 2) [N m]; wall tension (n_s, n) [N] at those
+    times; line properties from ``rec``, fatigue settings from ``cfg`` (default ``rec``)."""
+    cfg = rec if cfg is None else cfg
+    if time.size < 2:
+        return None
     skip = float(rec.analysis.transient if transient is None else transient)
-    w = statistics_window(mom.time, skip)
-    t, moments = mom.time[w.start:], mom.values[w.start:]
+    w = statistics_window(time, skip)
+    t, moments, wall = time[w.start:], moments[w.start:], wall[w.start:]
     if t.size < 2:
         return None
     n = moments.shape[1]
-    wall = _wall_tension(ds, t, n)
-    props = LineProperties.from_config(rec)
-    d_s = structural_diameter(rec)
+    # line properties from the recorded config, fatigue settings from cfg
+    spots = HotSpots.from_config(rec.replace(**{f"fatigue.{k}": getattr(cfg.fatigue, k)
+                                                for k in ("circumferential_points", "scf",
+                                                          "thickness_ref",
+                                                          "thickness_exponent")}))
     f = cfg.fatigue
-    thickness = max(0.5 * (d_s - rec.riser.inner_diameter), f.thickness_ref)
     curve = curve_of(cfg)
-    n_p = f.circumferential_points
+    n_p = spots.n_points
     duration = float(t[-1] - t[0])
     damage = np.zeros((n, n_p))
     for j in range(n):
-        stress = hot_spot_stress(wall[:, j], moments[:, j], props.wall_area,
-                                 props.second_moment, d_s, n_p, f.scf, thickness,
-                                 f.thickness_ref, f.thickness_exponent)
+        stress = spots.stress(wall[:, j], moments[:, j])
         for k in range(n_p):
             damage[j, k] = curve.damage(*rainflow_cycles(stress[:, k]))
     rate_s = damage / duration if duration > 0 else np.full_like(damage, math.nan)
     spot = np.argmax(damage, axis=1)
     worst = int(np.argmax(damage[np.arange(n), spot]))
-    stress = hot_spot_stress(wall[:, worst], moments[:, worst], props.wall_area,
-                             props.second_moment, d_s, n_p, f.scf, thickness, f.thickness_ref,
-                             f.thickness_exponent)
+    stress = spots.stress(wall[:, worst], moments[:, worst])
     ranges, counts = rainflow_cycles(stress[:, spot[worst]])
     settings = {"sn_curve": curve.name, "environment": f.environment,
                 "sn_user": list(f.sn_user), "scf": f.scf, "dff": f.dff,
-                "thickness_factor": thickness_factor(thickness, f.thickness_ref,
-                                                     f.thickness_exponent),
-                "circumferential_points": n_p, "structural_outer_diameter_m": d_s,
-                "wall_area_m2": props.wall_area, "second_moment_m4": props.second_moment,
+                "thickness_factor": spots.factor / f.scf,
+                "circumferential_points": n_p, "structural_outer_diameter_m": spots.diameter,
+                "wall_area_m2": spots.area, "second_moment_m4": spots.inertia,
                 "transient_s": w.transient_s, "window_s": [float(t[0]), float(t[-1])]}
-    return FatigueResult(ds.elevation, hot_spot_angles(n_p), damage, duration,
+    return FatigueResult(np.asarray(elevation), spots.angles, damage, duration,
                          rate_s * SECONDS_PER_YEAR,
                          np.asarray(life_years(rate_s[np.arange(n), spot], f.dff)),
                          spot, worst, ranges, counts, settings)

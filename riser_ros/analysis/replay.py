@@ -4,7 +4,9 @@ The recorded config (the ``riser_ros`` metadata record) builds the Simulator; in
 at the simulated time they were applied in the run: for offline runs (``riser sim``) the log
 time itself, for the node the simulated time of the last /clock logged before the input (each
 tick logs /clock with the tick's ROS time, the same log time as its outputs). Every recorded
-output sample is compared with the replayed state at its simulated time.
+output sample is compared with the replayed state at its simulated time, and every recorded
+fatigue update with a :class:`~riser_ros.model.fatigue_monitor.FatigueMonitor` fed the replayed
+outputs of the recorded ticks (a recording without fatigue updates compares none).
 """
 
 from __future__ import annotations
@@ -15,13 +17,14 @@ import numpy as np
 
 from ..model import Simulator
 from ..model.config import config_from_yaml
+from ..model.fatigue_monitor import FatigueMonitor
 from ..recording import read_config_text, read_recording, read_run_metadata
 from ..recording import run_format as rf
 from ..recording.cdr import decode_clock, decode_multiarray
 from ..recording.inputs import INPUT_TOPICS, apply_input, decode_input
 
 #: Output topics compared, by their last name component, and the replayed quantity.
-COMPARED = ("displacements", "bending_moments", "tension")
+COMPARED = ("displacements", "bending_moments", "tension", "fatigue")
 
 
 @dataclass
@@ -66,6 +69,7 @@ def replay(path, progress: bool = False) -> ReplayReport:
     epoch = int(meta.get(rf.KEY_SIM_EPOCH_NS, "0"))
     offline = source == rf.SOURCE_OFFLINE
     sim = Simulator(cfg)
+    monitor = FatigueMonitor(cfg, sim.riser.n_nodes, start=sim.time)
     dt = sim.dt
     report = ReplayReport(source=source)
     peak: dict[str, float] = {}
@@ -101,7 +105,9 @@ def replay(path, progress: bool = False) -> ReplayReport:
             continue  # an output without its tick's clock: cannot be placed in time
         advance_to(at)
         recorded = decode_multiarray(rec.message).values
-        mine = _replayed(sim, name)
+        if name == "tension":   # one per tick: the sample the node's monitor was fed
+            monitor.add(sim.wall_tension, sim.bending_moments)
+        mine = monitor.update(sim.time).as_array() if name == "fatigue" else _replayed(sim, name)
         if recorded.shape != mine.shape:
             raise ValueError(f"{rec.topic}: recorded shape {recorded.shape} differs from the "
                              f"replayed {mine.shape}")

@@ -284,7 +284,13 @@ class FatigueConfig(Section):
     sn_user: tuple[float, ...] = declare((), "-, -, -, -, -", "user S-N curve [log_a1, m1, "
                                          "log_a2, m2, n_switch] (stress in MPa); replaces "
                                          "sn_curve when not empty")
-    publish_rate: float = declare(1.0, "Hz", "fatigue topic publish rate", "(0, 1000]")
+    enabled: bool = declare(True, "-", "live fatigue: the fatigue topic, its /diagnostics "
+                            "and its recording (riser analyze and riser fatigue work either way)")
+    publish_rate: float = declare(1.0, "Hz", "fatigue topic rate, per simulated second "
+                                  "(at most the output rate node.publish_rate)", "(0, 1000]")
+    rate_window: float = declare(600.0, "s", "live damage rate: damage of the cycles closed "
+                                 "over the last rate_window of simulated time, over that time",
+                                 "(0, 1e7]")
     warn_life_years: float = declare(25.0, "year", "/diagnostics WARN below this predicted "
                                      "life", "[0, 1e6]")
 

@@ -27,12 +27,15 @@ class LineProperties:
     contents_mass m_i = rho_i A_i, added_mass m_a = C_a rho_w A_o [kg/m];
     transverse_mass m_s + m_i + m_a and axial_mass m_s + m_i [kg/m];
     submerged_weight w_s = (m_s + m_i - rho_w A_o) g [N/m];
-    wall_area EA/E [m^2], second_moment EI/E [m^4].
+    wall_area EA/E [m^2], second_moment EI/E [m^4]; structural_diameter D_s, the outer
+    diameter of the structural wall for the stresses [m] (riser.structural_outer_diameter, or
+    D_o when that is negative).
     """
 
     length: float
     outer_diameter: float
     inner_diameter: float
+    structural_diameter: float
     outer_area: float
     inner_area: float
     structural_mass: float
@@ -65,6 +68,8 @@ class LineProperties:
         m_a = cfg.hydro.added_mass_coefficient * f.water_density * a_o
         return cls(
             length=r.length, outer_diameter=r.outer_diameter, inner_diameter=r.inner_diameter,
+            structural_diameter=(r.outer_diameter if r.structural_outer_diameter < 0
+                                 else r.structural_outer_diameter),
             outer_area=a_o, inner_area=a_i, structural_mass=m_s, contents_mass=m_i,
             added_mass=m_a, transverse_mass=m_s + m_i + m_a, axial_mass=m_s + m_i,
             submerged_weight=(m_s + m_i - f.water_density * a_o) * f.gravity,

@@ -1,11 +1,6 @@
-"""Fatigue: hot-spot stress round the wall, rainflow counting, Miner's sum, Dirlik's spectral damage.
+"""Fatigue: rainflow counting, Miner's sum, Dirlik's spectral damage, streaming counts.
 
-Stress at angle theta round the circumference, at the outer fibre of the structural wall,
-
-    sigma(theta) = (T_w / A_s + (M_x cos theta + M_y sin theta) D_s / (2 I)) SCF (t / t_ref)^k   [Pa],
-
-with T_w the wall tension [N], A_s the steel area [m^2], M_x, M_y the bending moments of the two
-planes [N m], D_s the structural outer diameter [m] and I the second moment of area [m^4].
+The hot-spot stress these count is formed by :class:`riser_ros.model.fatigue_monitor.HotSpots`.
 Cycles are counted by the ``rainflow`` package (ASTM E1049-85, section 5.4.4); the damage of the
 counted cycles is Miner's sum on an :class:`~riser_ros.model.sn_curves.SNCurve`. Dirlik's
 closed-form range density (Dirlik 1985) gives the damage rate of a stationary wide-band record
@@ -29,27 +24,6 @@ SECONDS_PER_YEAR = 365.25 * 86400.0
 def hot_spot_angles(n_points: int) -> np.ndarray:
     """Angles of n_points hot spots evenly round the circumference, from the x axis (n_points,) [rad]."""
     return 2.0 * np.pi * np.arange(n_points) / n_points
-
-
-def hot_spot_stress(tension, moments, area: float, inertia: float, diameter: float,
-                    n_points: int = 8, scf: float = 1.0, thickness: float | None = None,
-                    thickness_ref: float | None = None, thickness_exponent: float = 0.0) -> np.ndarray:
-    """Stress at the outer fibre of the structural wall at ``hot_spot_angles(n_points)`` [Pa].
-
-    tension: wall tension (..., n_nodes) [N]; moments: bending moments (M_x, M_y)
-    (..., n_nodes, 2) [N m] (leading axes, e.g. time, are broadcast); area: steel area [m^2];
-    inertia: second moment of area [m^4]; diameter: structural outer diameter [m]; scf: stress
-    concentration factor [-]; thickness, thickness_ref [m] and thickness_exponent [-] give the
-    thickness correction (t / t_ref)^k (none when either thickness is None).
-    Returns (..., n_nodes, n_points) [Pa].
-    """
-    tension = np.asarray(tension, dtype=float)
-    moments = np.asarray(moments, dtype=float)
-    theta = hot_spot_angles(n_points)
-    bending = (moments[..., 0:1] * np.cos(theta) + moments[..., 1:2] * np.sin(theta)) * (
-        0.5 * diameter / inertia)
-    factor = scf * thickness_factor(thickness, thickness_ref, thickness_exponent)
-    return factor * (tension[..., None] / area + bending)
 
 
 def thickness_factor(thickness: float | None, thickness_ref: float | None, exponent: float) -> float:

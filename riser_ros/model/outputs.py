@@ -26,7 +26,8 @@ def bending_moments(riser: Riser, transverse: np.ndarray) -> np.ndarray:
 
 
 def fibre_stress(riser: Riser, wall_tension: np.ndarray, moments: np.ndarray) -> np.ndarray:
-    """Maximum fibre stress sigma = T_w / A_s + |M| D_o / (2 I) (n_nodes,) [Pa]."""
+    """Maximum fibre stress sigma = T_w / A_s + |M| D_s / (2 I) at the outer fibre of the
+    structural wall (D_s: ``LineProperties.structural_diameter``) (n_nodes,) [Pa]."""
     p = riser.props
     m = np.hypot(moments[:, 0], moments[:, 1])
-    return wall_tension / p.wall_area + m * p.outer_diameter / (2.0 * p.second_moment)
+    return wall_tension / p.wall_area + m * p.structural_diameter / (2.0 * p.second_moment)

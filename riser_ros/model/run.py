@@ -14,6 +14,7 @@ from typing import Callable
 import numpy as np
 
 from .config import Config
+from .fatigue_monitor import FatigueMonitor, FatigueState
 from .outputs import fibre_stress
 from .response import response_modes, statistics_window, summarise_response
 from .riser import Riser
@@ -76,6 +77,7 @@ class RunResult:
     dt: float
     events: list[InputEvent] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    fatigue: dict[int, FatigueState] = field(default_factory=dict)
 
 
 def apply_event(sim: Simulator, ev: InputEvent) -> None:
@@ -112,6 +114,7 @@ def run_simulation(cfg: Config, duration: float, events: list[InputEvent] = (),
     out = RunResult(sim.riser.z.copy(), np.zeros(n_s), np.zeros((n_s, nn, 3)),
                     np.zeros((n_s, nn, 2)), np.zeros((n_s, nn, 2)), np.zeros((n_s, nn)),
                     np.zeros((n_s, nn, 2)), np.zeros(n_s), n_steps, 0.0, dt, list(pending))
+    monitor = FatigueMonitor(cfg, nn, start=sim.time) if cfg.fatigue.enabled else None
     t0 = time.perf_counter()
     k = 0
     i_ev = 0
@@ -125,6 +128,10 @@ def run_simulation(cfg: Config, duration: float, events: list[InputEvent] = (),
         out.stress[i] = fibre_stress(sim.riser, out.tension[i, :, 1], out.bending_moment[i])
         out.current[i] = sim.current
         out.flow_rate[i] = sim.flow_rate
+        if monitor is not None:
+            monitor.add(out.tension[i, :, 1], out.bending_moment[i])
+            if monitor.due(sim.time):
+                out.fatigue[i] = monitor.update(sim.time)
         if on_sample is not None:
             on_sample(sim, out, i)
 

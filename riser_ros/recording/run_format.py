@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 __all__ = ["Qos", "Topic", "INPUT_QOS", "OUTPUT_QOS", "LATCHED_QOS", "DEFAULT_QOS", "TOPICS",
            "INPUTS", "OUTPUTS", "topic", "NODE_LABEL", "DISPLACEMENT_LABEL", "MOMENT_LABEL",
-           "TENSION_LABEL", "PROFILE_LABEL", "RUN_METADATA_NAME", "CONFIG_ATTACHMENT_NAME",
+           "TENSION_LABEL", "PROFILE_LABEL", "FATIGUE_LABEL", "RUN_METADATA_NAME", "CONFIG_ATTACHMENT_NAME",
            "KEY_NAME", "KEY_PACKAGE_VERSION", "KEY_CONFIG", "KEY_NODE_ELEVATIONS",
            "KEY_RUN_NAME", "KEY_SOURCE", "KEY_SIM_EPOCH_NS", "SOURCE_OFFLINE", "SOURCE_NODE",
            "RISER_MARKER", "marker_width"]
@@ -60,6 +60,7 @@ DISPLACEMENT_LABEL = "u_v_w"          # [m]
 MOMENT_LABEL = "mx_my"                # [N m]
 TENSION_LABEL = "effective_wall"      # [N]
 PROFILE_LABEL = "z_cx_cy"             # [m, m/s, m/s]
+FATIGUE_LABEL = "rate_damage_angle"   # [1/year, -, deg]
 
 
 @dataclass(frozen=True)
@@ -91,6 +92,9 @@ TOPICS = (
           (NODE_LABEL, MOMENT_LABEL), "n x 2: M_x, M_y [N m]"),
     Topic("tension", "std_msgs/msg/Float64MultiArray", OUTPUT_QOS, False,
           (NODE_LABEL, TENSION_LABEL), "n x 2: effective, wall [N]"),
+    Topic("fatigue", "std_msgs/msg/Float64MultiArray", OUTPUT_QOS, False,
+          (NODE_LABEL, FATIGUE_LABEL), "n x 3: damage rate at the worst hot spot [1/year], "
+          "damage there since the start [-], the hot spot's angle from x [deg]"),
     Topic("node_elevations", "std_msgs/msg/Float64MultiArray", LATCHED_QOS, False,
           (NODE_LABEL,), "n: z [m]"),
     Topic("riser_marker", "visualization_msgs/msg/Marker", OUTPUT_QOS, False, (),

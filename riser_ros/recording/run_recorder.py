@@ -125,12 +125,14 @@ class RunRecorder:
 
     def write_outputs(self, log_time_ns: int, displacement: np.ndarray, moments: np.ndarray,
                       effective: np.ndarray, wall: np.ndarray, marker_scale: float = 1.0,
-                      stamp_ns: int | None = None, sim_time_ns: int | None = None) -> bool:
+                      stamp_ns: int | None = None, sim_time_ns: int | None = None,
+                      fatigue: np.ndarray | None = None) -> bool:
         """One output sample, written as one unit (all its messages or none): displacements
         (n, 3) [m], moments (n, 2) [N m], effective and wall tension (n,) [N], the marker
         (points (s u, s v, z + s w) [m] for ``marker_scale`` s, header stamp ``stamp_ns``
         [ns], default the log time), as the node publishes them, and, when ``sim_time_ns``
-        [ns] is given, the /clock sample of the tick first."""
+        [ns] is given, the /clock sample of the tick first; then the fatigue update (n, 3)
+        (rate [1/year], damage [-], angle [deg]) when the tick made one."""
         d = np.asarray(displacement, float)
         points = d * marker_scale
         points[:, 2] += self._elevation
@@ -143,6 +145,10 @@ class RunRecorder:
             batch.append((self.topic(topic), encode_multiarray(values, self._labels[topic]), t))
         batch.append((self.topic("riser_marker"),
                       self._marker.encode(stamp, self.frame_id, points), t))
+        if fatigue is not None:
+            batch.append((self.topic("fatigue"),
+                          encode_multiarray(np.asarray(fatigue, float), self._labels["fatigue"]),
+                          t))
         return self.recorder.write_batch(batch)
 
     def write_clock(self, log_time_ns: int, sim_time_ns: int) -> None:

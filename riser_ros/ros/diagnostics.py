@@ -3,8 +3,9 @@
 Per period (1 / node.diagnostics_rate): the achieved real-time factor (simulated time advanced
 over wall time elapsed), the wall time per solver step [us] (mean, p50, p99, max over the
 ticks, each tick's time divided by its steps), overrun steps, input ages, rejected inputs by
-reason, solver resets and the recording state. Level ERROR when the solver had to reset in the
-period, WARN on overruns or rejections in the period, else OK.
+reason, solver resets and the recording state; with live fatigue, the worst node's damage rate
+and predicted life. Level ERROR when the solver had to reset in the period, WARN on overruns or
+rejections in the period or a predicted fatigue life below ``fatigue.warn_life_years``, else OK.
 """
 
 from __future__ import annotations
@@ -82,6 +83,27 @@ def level_of(resets: int, overruns: int, rejections: int) -> bytes:
     if overruns or rejections:
         return DiagnosticStatus.WARN
     return DiagnosticStatus.OK
+
+
+def add_fatigue(values: dict, level: bytes, text: str, state, elevation: np.ndarray,
+                warn_life_years: float) -> tuple[bytes, str]:
+    """Add the worst node's fatigue (a :class:`~riser_ros.model.fatigue_monitor.FatigueState`)
+    to ``values``; WARN (unless already ERROR) when its life [year] is below warn_life_years.
+    Returns the level and the summary text."""
+    j = state.worst_node
+    life = state.worst_life_years
+    values.update({"fatigue worst node": j, "fatigue worst elevation [m]": float(elevation[j]),
+                   "fatigue worst hot spot [deg]": float(state.angle_deg[j]),
+                   "fatigue damage rate [1/year]": float(state.rate_per_year[j]),
+                   "fatigue damage since start": float(state.damage[j]),
+                   "fatigue life [year]": life})
+    if life >= warn_life_years:
+        return level, text
+    low = (f"fatigue life {life:.3g} years at z = {float(elevation[j]):.4g} m, below "
+           f"{warn_life_years:g}")
+    if level != DiagnosticStatus.ERROR:
+        level = DiagnosticStatus.WARN
+    return level, low if text == "ok" else f"{text}; {low}"
 
 
 def _fmt(v) -> str:

@@ -21,8 +21,8 @@ from visualization_msgs.msg import Marker
 
 from ..recording import inputs
 from ..recording.inputs import RejectedInput  # noqa: F401 (raised by the checks)
-from ..recording.run_format import (DISPLACEMENT_LABEL, MOMENT_LABEL, NODE_LABEL,  # noqa: F401
-                                    PROFILE_LABEL, RISER_MARKER, TENSION_LABEL, marker_width)
+from ..recording.run_format import (DISPLACEMENT_LABEL, FATIGUE_LABEL,  # noqa: F401
+                                    MOMENT_LABEL, NODE_LABEL, PROFILE_LABEL, RISER_MARKER, TENSION_LABEL, marker_width)
 
 
 def layout_dims(n_rows: int, n_cols: int | None, col_label: str = "") -> list:

@@ -30,6 +30,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from ..model import NonFiniteStateError, Simulator
 from ..model.config import NODE_NAME
+from ..model.fatigue_monitor import FatigueMonitor, FatigueState
 from ..model.hydrodynamics import configured_current
 from ..model.input_guard import RejectionCounter, guarded
 from ..model.pacing import Pacer
@@ -74,11 +75,17 @@ class RiserNode(Node):
         self._msg_disp = m.multiarray(n, 3, m.DISPLACEMENT_LABEL)
         self._msg_moment = m.multiarray(n, 2, m.MOMENT_LABEL)
         self._msg_tension = m.multiarray(n, 2, m.TENSION_LABEL)
+        self._fatigue = (FatigueMonitor(self._cfg, n, start=self._sim.time)
+                         if self._cfg.fatigue.enabled else None)
+        self._fatigue_state: FatigueState | None = None
+        self._msg_fatigue = m.multiarray(n, 3, m.FATIGUE_LABEL)
         self._marker = m.riser_marker(self._params.frame_id, self._z,
                                       self._cfg.riser.outer_diameter)
         self._pub_disp = create_publisher(self, "displacements")
         self._pub_moment = create_publisher(self, "bending_moments")
         self._pub_tension = create_publisher(self, "tension")
+        self._pub_fatigue = (create_publisher(self, "fatigue") if self._fatigue is not None
+                             else None)
         self._pub_marker = create_publisher(self, "riser_marker")
         self._pub_elev = create_publisher(self, "node_elevations")
         self._pub_diag = create_publisher(self, "/diagnostics")
@@ -224,13 +231,27 @@ class RiserNode(Node):
         m.update_marker(self._marker, self._z, disp, scale)
         self._marker.header.stamp = _time_msg(stamp_ns)
         self._emit(self._pub_marker, self._marker)
+        fatigue = self._update_fatigue(tw, moments)
+        if fatigue is not None:
+            self._emit(self._pub_fatigue, m.fill(self._msg_fatigue, fatigue))
 
         def record(rec: RunRecorder, _: int) -> None:
             # one unit per tick (a signal cannot cut a sample in half); /clock is logged even
             # when not published: replay places the inputs by the simulated time of each tick
             rec.frame_id = self._marker.header.frame_id
-            rec.write_outputs(now, disp, moments, te, tw, scale, stamp_ns, sim_time_ns=sim_ns)
+            rec.write_outputs(now, disp, moments, te, tw, scale, stamp_ns, sim_time_ns=sim_ns,
+                              fatigue=fatigue)
         self._record(record)
+
+    def _update_fatigue(self, wall, moments):
+        """Feed the live fatigue count this sample; its update (n, 3) when one is due."""
+        if self._fatigue is None:
+            return None
+        self._fatigue.add(wall, moments)
+        if not self._fatigue.due(self._sim.time):
+            return None
+        self._fatigue_state = self._fatigue.update(self._sim.time)
+        return self._fatigue_state.as_array()
 
     def _on_diagnostics(self) -> None:
         now_wall = time.monotonic()
@@ -269,6 +290,9 @@ class RiserNode(Node):
                        "recording": self._recording_state()})
         level = diag.level_of(resets, dropped, n_rej)
         text = diag.summary_message(level, resets, dropped, n_rej)
+        if self._fatigue_state is not None:
+            level, text = diag.add_fatigue(values, level, text, self._fatigue_state, self._z,
+                                           self._cfg.fatigue.warn_life_years)
         if self._recording_error is not None:
             level = diag.DiagnosticStatus.ERROR
             stopped = f"recording stopped: {self._recording_error}"
