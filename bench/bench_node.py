@@ -11,7 +11,9 @@ last third: the latency from a current message to the first output reflecting it
 is reset to its static state under an x current (where v = 0 exactly), then a current with a
 small y component is published, and the first displacements message with v != 0 is timed.
 Phase 2 runs at realtime_factor 0 for ``--fast-duration`` seconds and reports how many times
-faster than real time the node runs with publishing on.
+faster than real time the node runs with publishing on. Phase 3 measures the node's CPU share
+with recording on and off, and with live fatigue on and off (the default config, and with VIV at
+0.6 m/s), in ``--rounds`` interleaved pairs of ``--record-duration`` seconds each.
 """
 
 from __future__ import annotations
@@ -221,28 +223,32 @@ def run_fast(config: Path, duration: float) -> dict:
             "messages_per_s_at_subscriber": (len(probe.disp) - k0) / (t1 - t0)}
 
 
-def run_recording_overhead(config: Path, duration: float) -> dict:
-    """The node's CPU share at 50 Hz, real time, with recording on and off [% of one core]."""
-    out = {}
-    for record in ("true", "false"):
-        domain = new_domain()
-        proc = start_node(domain, config, {"node.realtime_factor": "1.0",
-                                           "node.publish_rate": "50.0",
-                                           "recording.enabled": record})
-        probe = Probe(domain)
-        try:
-            if not probe.spin(30.0, lambda: len(probe.disp) > 10):
-                raise RuntimeError("the node did not start publishing")
-            t0, cpu0 = time.monotonic(), cpu_seconds(proc.pid)
-            probe.spin(duration)
-            t1, cpu1 = time.monotonic(), cpu_seconds(proc.pid)
-        finally:
-            probe.close()
-            proc.send_signal(signal.SIGINT)
-            proc.wait(timeout=10)
-        out["cpu_percent_recording_" + ("on" if record == "true" else "off")] = \
-            100.0 * (cpu1 - cpu0) / (t1 - t0)
-    return out
+def cpu_on_off(config: Path, duration: float, key: str, rounds: int = 1,
+               extra: dict[str, str] | None = None) -> dict:
+    """The node's CPU share at 50 Hz, real time, with boolean parameter ``key`` true and false
+    [% of one core]: ``rounds`` interleaved pairs of runs of ``duration`` [s]; medians."""
+    runs: dict[str, list[float]] = {"true": [], "false": []}
+    for _ in range(rounds):
+        for value in ("true", "false"):
+            domain = new_domain()
+            proc = start_node(domain, config, {"node.realtime_factor": "1.0",
+                                               "node.publish_rate": "50.0", key: value,
+                                               **(extra or {})})
+            probe = Probe(domain)
+            try:
+                if not probe.spin(30.0, lambda: len(probe.disp) > 10):
+                    raise RuntimeError("the node did not start publishing")
+                probe.spin(5.0)   # past start-up (VIV grows, first fatigue updates)
+                t0, cpu0 = time.monotonic(), cpu_seconds(proc.pid)
+                probe.spin(duration)
+                t1, cpu1 = time.monotonic(), cpu_seconds(proc.pid)
+            finally:
+                probe.close()
+                proc.send_signal(signal.SIGINT)
+                proc.wait(timeout=10)
+            runs[value].append(100.0 * (cpu1 - cpu0) / (t1 - t0))
+    return {"on": float(np.median(runs["true"])), "off": float(np.median(runs["false"])),
+            "runs_on": runs["true"], "runs_off": runs["false"]}
 
 
 def main(argv=None) -> int:
@@ -252,15 +258,21 @@ def main(argv=None) -> int:
                     help="realtime_factor 0 phase [s]")
     ap.add_argument("--config", type=Path, default=REPO / "config" / "riser.yaml")
     ap.add_argument("--record-duration", type=float, default=20.0,
-                    help="each of the recording on/off phases [s]")
+                    help="each of the recording and fatigue on/off phases [s]")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="interleaved on/off pairs per switch (medians are printed)")
     ap.add_argument("--json", action="store_true", help="print the figures as JSON")
     args = ap.parse_args(argv)
     rt = run_realtime(args.config, args.duration)
     fast = run_fast(args.config, args.fast_duration)
-    rec = run_recording_overhead(args.config, args.record_duration)
+    d, k = args.record_duration, args.rounds
+    rec = cpu_on_off(args.config, d, "recording.enabled", k)
+    fat = cpu_on_off(args.config, d, "fatigue.enabled", k)
+    fat_viv = cpu_on_off(args.config, d, "fatigue.enabled", k,
+                         {"viv.enabled": "true", "current.speed": "0.6"})
     if args.json:
-        print(json.dumps({"realtime": rt, "as_fast_as_possible": fast, "recording": rec},
-                         indent=2))
+        print(json.dumps({"realtime": rt, "as_fast_as_possible": fast, "recording": rec,
+                          "fatigue": fat, "fatigue_viv": fat_viv}, indent=2))
         return 0
     print(f"real time, 50 Hz, dt = 1 ms, {args.config.name} ({rt['duration_s']:.1f} s measured)")
     print(f"  achieved real-time factor      {rt['realtime_factor']:.4f}")
@@ -279,10 +291,11 @@ def main(argv=None) -> int:
     print(f"as fast as possible, publishing on ({fast['duration_s']:.1f} s)")
     print(f"  times faster than real time    {fast['times_real_time']:.1f}")
     print(f"  displacements at a subscriber  {fast['messages_per_s_at_subscriber']:.0f} /s")
-    on, off = rec["cpu_percent_recording_on"], rec["cpu_percent_recording_off"]
-    print(f"recording overhead at 50 Hz ({args.record_duration:.0f} s each)")
-    print(f"  node CPU, recording on / off   {on:.1f} % / {off:.1f} % of one core "
-          f"(+{on - off:.1f} points)")
+    print(f"switches at 50 Hz, real time ({d:.0f} s each, median of {k} interleaved pairs)")
+    for label, r in (("recording on / off", rec), ("live fatigue on / off", fat),
+                     ("fatigue on / off, VIV 0.6 m/s", fat_viv)):
+        print(f"  node CPU, {label:<30} {r['on']:.1f} % / {r['off']:.1f} % of one core "
+              f"(x {r['on'] / r['off']:.3f})")
     return 0
 
 

@@ -7,6 +7,7 @@ riser_node:
       length: 13.12                 # [m] pin to pin
       outer_diameter: 0.028         # [m] hydrodynamic diameter D_o
       inner_diameter: 0.015         # [m] bore D_i (ASSUMPTION: not published; a 16 x 0.5 mm tube)
+      structural_outer_diameter: 0.016  # [m] D_s of that tube, inside the cover, for the stresses
       bending_stiffness: 29.88      # [N m^2] EI
       axial_stiffness: 2.5e+06      # [N] EA (ASSUMPTION: not published; E A of that tube)
       youngs_modulus: 1.0e+11       # [Pa] E, for the stresses (ASSUMPTION, brass)
@@ -60,3 +61,16 @@ riser_node:
       chunk_size: 262144            # [bytes]
     analysis:
       transient: 5.0                # [s] start-up skipped by statistics
+    fatigue:                        # hot-spot stress, rainflow and Miner (docs/physics.md §11)
+      enabled: true                 # live: the fatigue topic, its /diagnostics and recording
+      publish_rate: 1.0             # [Hz] per simulated second
+      rate_window: 600.0            # [s] the live damage rate's window
+      circumferential_points: 8     # [-] hot spots round the wall
+      sn_curve: F1                  # DNV-RP-C203 (2016) class, B1 .. W3
+      environment: seawater_cp      # air, seawater_cp or free_corrosion
+      sn_user: []                   # [log_a1, m1, log_a2, m2, n_switch] (MPa); replaces sn_curve
+      scf: 1.0                      # [-] stress concentration factor
+      thickness_ref: 0.025          # [m] t_ref of (t / t_ref)^k
+      thickness_exponent: 0.0       # [-] k
+      dff: 1.0                      # [-] design fatigue factor
+      warn_life_years: 25.0         # [year] /diagnostics WARN below this life

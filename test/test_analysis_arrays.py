@@ -99,8 +99,9 @@ def test_profile_counts_as_its_peak_row():
 
 
 def test_stress_peak_matches_the_closed_form():
-    """sigma = T_w / A_s + |M| D_o / (2 I) with A_s = EA / E and I = EI / E from the config."""
-    cfg = Config().replace(**{"solver.n_elements": 6})
+    """sigma = T_w / A_s + |M| D_s / (2 I) with A_s = EA / E and I = EI / E from the config and
+    D_s the structural wall's outer diameter (a 16 mm tube inside the 28 mm cover)."""
+    cfg = Config().replace(**{"solver.n_elements": 6, "riser.structural_outer_diameter": 0.016})
     r = cfg.riser
     area, inertia = r.axial_stiffness / r.youngs_modulus, r.bending_stiffness / r.youngs_modulus
     rng = np.random.default_rng(5)
@@ -108,7 +109,7 @@ def test_stress_peak_matches_the_closed_form():
     tw = 900.0 + 50.0 * rng.standard_normal((300, 7))
     t = 0.1 * np.arange(300)
     z = np.linspace(0.0, r.length, 7)
-    expected = tw / area + np.hypot(m[..., 0], m[..., 1]) * r.outer_diameter / (2 * inertia)
+    expected = tw / area + np.hypot(m[..., 0], m[..., 1]) * 0.016 / (2 * inertia)
     p = stress_peak(Riser(cfg), m, tw, t, z)
     np.testing.assert_allclose(p.per_node, expected.max(axis=0), rtol=1e-12)
     i, j = np.unravel_index(np.argmax(expected), expected.shape)

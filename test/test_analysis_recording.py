@@ -247,13 +247,15 @@ def test_envelopes_and_extremes_equal_numpy(run, summary):
 
 
 def test_stress_from_the_recorded_config(run, summary):
-    """sigma = T_w / A_s + |M| D_o / (2 I), A_s = EA / E, I = EI / E of the config."""
+    """sigma = T_w / A_s + |M| D_s / (2 I), A_s = EA / E, I = EI / E of the config and D_s the
+    structural tube's diameter (config/riser.yaml: 16 mm inside the 28 mm cover)."""
     cfg, arrays, _ = run
     keep = arrays.time >= TRANSIENT
     r = cfg.riser
     area, inertia = r.axial_stiffness / r.youngs_modulus, r.bending_stiffness / r.youngs_modulus
     m, tw = arrays.bending_moment[keep], arrays.tension[keep, :, 1]
-    sigma = tw / area + np.hypot(m[..., 0], m[..., 1]) * r.outer_diameter / (2 * inertia)
+    assert r.structural_outer_diameter == 0.016
+    sigma = tw / area + np.hypot(m[..., 0], m[..., 1]) * 0.016 / (2 * inertia)
     i, j = np.unravel_index(np.argmax(sigma), sigma.shape)
     st = summary["stress"]
     assert st["max_Pa"] == pytest.approx(sigma.max(), rel=1e-12)

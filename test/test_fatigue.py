@@ -236,6 +236,26 @@ def test_streaming_count_equals_offline_count():
     assert sorted(got) == sorted(zip(*rainflow_cycles(flat)))
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_streaming_count_of_long_residues_in_small_pieces_equals_offline(seed):
+    """Beating and decaying oscillations keep a long residue (the stack of ever smaller or
+    growing ranges); the count restarts inside it (only what new points can reach goes through
+    the package again). Pieces of 1 to 8 samples, quantised values with plateaus and exact
+    repeats of residue points: still exactly the offline count."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(6000) * 0.02
+    beat = np.sin(2 * np.pi * 1.5 * t) * (1.0 + 0.6 * np.sin(2 * np.pi * 0.03 * t + seed))
+    decay = np.exp(-t / 30.0) * np.sin(2 * np.pi * 0.9 * t)
+    x = np.round((beat + decay + 0.05 * rng.normal(size=t.size)) * 50.0) / 50.0
+    cuts = np.cumsum(rng.integers(1, 9, size=t.size))
+    stream = StreamingRainflow()
+    got = []
+    for piece in np.split(x, cuts[cuts < x.size]):
+        got += list(zip(*stream.update(piece)))
+    got += list(zip(*stream.residue_cycles()))
+    assert sorted(got) == sorted(zip(*rainflow_cycles(x)))
+
+
 def test_streaming_damage_per_hot_spot_equals_offline_damage():
     """Live Miner's sums over (3 nodes, 4 hot spots) in 1 s blocks: closed damage plus the
     residue's equals the offline damage of each hot spot to rounding (1e-12)."""

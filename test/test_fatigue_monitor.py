@@ -39,11 +39,12 @@ def feed(monitor: FatigueMonitor, wall: np.ndarray, moments: np.ndarray, t: np.n
     return states
 
 
-@pytest.mark.parametrize("s_mpa, regression", [(100.0, 2e-3), (30.0, 2e-3)])
+@pytest.mark.parametrize("s_mpa, regression", [(100.0, 1e-9), (30.0, 1e-9)])
 def test_constant_amplitude_sine_gives_the_closed_form_rate(s_mpa, regression):
     """M_x = M0 cos(2 pi f t) on a Delta Flume section: range S = M0 D_s / I at theta = 0 (and
     180 deg); one cycle closes per period, so the rate over the window is f / N(S) per second
-    (spec 1 %: one cycle in the 300 s window is 0.7 %; measured below the regression bound)."""
+    (spec 1 %: one cycle in the 300 s window would be 0.7 %; the window holds whole periods
+    here, measured 1e-15)."""
     cfg = Config().replace(**{"fatigue.rate_window": 300.0})
     p = LineProperties.from_config(cfg)
     f, duration = 0.5, 400.0

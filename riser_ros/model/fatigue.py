@@ -45,12 +45,13 @@ def rainflow_cycles(history) -> tuple[np.ndarray, np.ndarray]:
 
 def _turning_mask(x: np.ndarray) -> np.ndarray:
     """Along axis 0 of x (n, ...): False at the inner points of strictly monotone runs, which
-    are never reversals; the first and last points and plateaus are kept (the ``rainflow``
-    package drops what is left over), so the package sees the same reversals, found in numpy."""
+    are never reversals, and at the repeats of a plateau; the first and last points and the
+    first point of each plateau are kept (the ``rainflow`` package drops what is left over),
+    so the package sees the same reversals, found in numpy."""
     d = np.diff(x, axis=0)
     edge = np.ones((1,) + x.shape[1:], dtype=bool)
-    return np.concatenate([edge, d[:-1] * d[1:] <= 0.0, edge]) if x.shape[0] > 2 else (
-        np.ones(x.shape, dtype=bool))
+    return np.concatenate([edge, (d[:-1] != 0.0) & (d[:-1] * d[1:] <= 0.0), edge]) if (
+        x.shape[0] > 2) else np.ones(x.shape, dtype=bool)
 
 
 def _turning_points(samples) -> np.ndarray:
@@ -151,20 +152,40 @@ class StreamingRainflow:
 
     def _close(self, points: list[float]) -> list[tuple]:
         """Feed turning points; keep the new residue; return the closed cycles as the package
-        yields them (range, mean, count, i_start, i_end)."""
-        series = self._residue + points
+        yields them (range, mean, count, i_start, i_end). Only the part of the residue the new
+        points can reach goes through the package again (see :func:`_reachable_from`)."""
+        start = _reachable_from(self._residue, points)
+        kept = self._residue[:start]
+        series = self._residue[start:] + points
         cycles = list(rainflow.extract_cycles(series))
         n_open = _trailing_residue(cycles, len(series) - 1)
         if n_open:
-            self._residue = [series[c[3]] for c in cycles[-n_open:]] + [series[-1]]
+            self._residue = kept + [series[c[3]] for c in cycles[-n_open:]] + [series[-1]]
             return cycles[:-n_open]
-        self._residue = series[-1:]
+        self._residue = kept + series[-1:]
         return cycles
 
     def residue_cycles(self) -> tuple[np.ndarray, np.ndarray]:
         """The residue counted as half cycles, as the offline count ends: ranges [Pa], counts [-]."""
         r = self.residue
         return np.abs(np.diff(r)), np.full(max(r.size - 1, 0), 0.5)
+
+
+def _reachable_from(residue: list[float], points: list[float]) -> int:
+    """The first residue index the new points can change. The residue is the rainflow stack at
+    rest: its ranges shrink strictly towards the top, so each pair (r_i, r_i+1) brackets all
+    later points. A cycle (r_i, r_i+1) closes only when a new point reaches r_i; while every
+    new point lies strictly inside it, neither it nor anything below it can close, and the
+    starting-point rule cannot apply to r_i when the count restarts there. So the count may
+    restart at the topmost pair that strictly brackets every new point (0 if none does)."""
+    if len(residue) < 3 or not points:
+        return 0
+    lo, hi = min(points), max(points)
+    for i in range(len(residue) - 2, -1, -1):
+        a, b = residue[i], residue[i + 1]
+        if min(a, b) < lo and hi < max(a, b):
+            return i
+    return 0
 
 
 def _trailing_residue(cycles: list[tuple], last_index: int) -> int:
@@ -197,14 +218,21 @@ class StreamingDamage:
         self.curve = curve
         self.damage = np.zeros(self.shape)
         self._streams = [StreamingRainflow() for _ in range(int(np.prod(self.shape)))]
+        self._last = np.full(len(self._streams), np.nan)   # each stream's latest sample [Pa]
 
     def update(self, stress) -> np.ndarray:
-        """Add a block of stress (n_samples, *shape) [Pa]; return its damage increment (shape) [-]."""
+        """Add a block of stress (n_samples, *shape) [Pa]; return its damage increment (shape) [-].
+        A hot spot whose stress has not changed since its latest sample is skipped (its count
+        cannot change)."""
         flat = np.asarray(stress, dtype=float).reshape(-1, len(self._streams))
+        if flat.shape[0] == 0:
+            return np.zeros(self.shape)
         mask = _turning_mask(flat)
+        moved = np.flatnonzero(~np.all(flat == self._last, axis=0))
+        self._last = flat[-1].copy()
         channel, ranges, counts = [], [], []
-        for j, stream in enumerate(self._streams):
-            for rng, _, count, _, _ in stream._close(flat[mask[:, j], j].tolist()):
+        for j in moved:
+            for rng, _, count, _, _ in self._streams[j]._close(flat[mask[:, j], j].tolist()):
                 channel.append(j)
                 ranges.append(rng)
                 counts.append(count)
