@@ -3,7 +3,8 @@
     python docs/fatigue_table.py [--duration 300] [--transient 60] [--speeds 0.3 0.6 0.9]
 
 Each speed is an offline run of config/riser.yaml (100 elements, the lower 45 % of the length
-in the current, 1000 N top tension) with the wake oscillators on, recorded and analysed as
+in the current, 1000 N top tension) with the wake oscillators on and ``--dt`` (default 0.5 ms,
+below 1/200 of the shedding period at 0.9 m/s), recorded and analysed as
 ``riser fatigue`` does: F1 in seawater with cathodic protection, SCF 1, DFF 1, the 8 hot spots
 round the 16 mm structural tube, rainflow over the samples after ``--transient``. The table is
 in docs/physics.md §11.
@@ -29,14 +30,16 @@ from riser_ros.model.run import run_simulation, summarise  # noqa: E402
 from riser_ros.recording.run_recorder import RunArrays, record_arrays  # noqa: E402
 
 
-def life_at(speed: float, duration: float, transient: float, directory: Path) -> dict:
+def life_at(speed: float, duration: float, transient: float, dt: float,
+            directory: Path) -> dict:
     """One speed [m/s]: the run's VIV summary and the fatigue of its recording."""
     cfg = load_config(REPO / "config" / "riser.yaml", overrides=[
         "viv.enabled=true", f"current.speed={speed}", f"analysis.transient={transient}",
+        f"solver.dt={dt}",
         "fatigue.sn_curve=F1", "fatigue.environment=seawater_cp", "fatigue.scf=1.0",
         "fatigue.dff=1.0"])
     t0 = time.perf_counter()
-    res = run_simulation(cfg, duration)
+    res = run_simulation(cfg, duration, live_fatigue=False)
     s = summarise(cfg, res)
     path = record_arrays(RunArrays(res.time, res.displacement, res.elevation,
                                    res.bending_moment, res.tension), cfg,
@@ -59,11 +62,14 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=300.0, help="simulated time [s]")
     ap.add_argument("--transient", type=float, default=60.0, help="skipped start-up [s]")
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.3, 0.6, 0.9])
+    ap.add_argument("--dt", type=float, default=0.0005,
+                    help="time step [s] (below 1/200 of the shedding period at 0.9 m/s)")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        rows = [life_at(u, args.duration, args.transient, Path(tmp)) for u in args.speeds]
+        rows = [life_at(u, args.duration, args.transient, args.dt, Path(tmp))
+                for u in args.speeds]
     print(f"Delta Flume riser, VIV on, {args.duration:g} s per speed ({args.transient:g} s "
-          "skipped); F1 seawater with CP, SCF 1, DFF 1")
+          f"skipped), dt = {args.dt:g} s; F1 seawater with CP, SCF 1, DFF 1")
     print()
     print("| current [m/s] | CF RMS A/D | CF mode (freq. [Hz]) | worst node z [m] | hot spot "
           "[deg] | largest range [MPa] | damage rate [1/year] | life [year] | life [h] |")

@@ -112,8 +112,8 @@ def fatigue_of_arrays(rec: Config, elevation: np.ndarray, time: np.ndarray,
     # line properties from the recorded config, fatigue settings from cfg
     spots = HotSpots.from_config(rec.replace(**{f"fatigue.{k}": getattr(cfg.fatigue, k)
                                                 for k in ("circumferential_points", "scf",
-                                                          "thickness_ref",
-                                                          "thickness_exponent")}))
+                                                          "thickness_ref", "thickness_exponent",
+                                                          "stress_resolution")}))
     f = cfg.fatigue
     curve = curve_of(cfg)
     n_p = spots.n_points

@@ -47,7 +47,8 @@ class HotSpots:
         sigma(theta) = factor (T_w / area + (M_x cos theta + M_y sin theta) diameter / (2 inertia))
 
     area A_s = EA/E [m^2], inertia I = EI/E [m^4], diameter D_s [m], factor = SCF (t/t_ref)^k
-    [-] with the wall thickness t = max((D_s - D_i) / 2, t_ref) [m]."""
+    [-] with the wall thickness t = max((D_s - D_i) / 2, t_ref) [m], rounded to a multiple of
+    resolution [Pa] when that is positive (the count of a riser at rest then stops changing)."""
 
     area: float
     inertia: float
@@ -55,6 +56,7 @@ class HotSpots:
     n_points: int
     factor: float
     thickness: float
+    resolution: float = 0.0
 
     @classmethod
     def from_config(cls, cfg: Config) -> "HotSpots":
@@ -63,7 +65,8 @@ class HotSpots:
         t = max(0.5 * (p.structural_diameter - p.inner_diameter), f.thickness_ref)
         return cls(p.wall_area, p.second_moment, p.structural_diameter,
                    f.circumferential_points,
-                   f.scf * thickness_factor(t, f.thickness_ref, f.thickness_exponent), t)
+                   f.scf * thickness_factor(t, f.thickness_ref, f.thickness_exponent), t,
+                   f.stress_resolution)
 
     @property
     def angles(self) -> np.ndarray:
@@ -78,7 +81,10 @@ class HotSpots:
         th = self.angles
         bending = (m[..., 0:1] * np.cos(th) + m[..., 1:2] * np.sin(th)) * (
             0.5 * self.diameter / self.inertia)
-        return self.factor * (wall[..., None] / self.area + bending)
+        sigma = self.factor * (wall[..., None] / self.area + bending)
+        if self.resolution > 0:
+            return np.round(sigma / self.resolution) * self.resolution
+        return sigma
 
 
 @dataclass(frozen=True)

@@ -94,11 +94,14 @@ def apply_event(sim: Simulator, ev: InputEvent) -> None:
 
 def run_simulation(cfg: Config, duration: float, events: list[InputEvent] = (),
                    sample_rate: float = 50.0, progress: Callable | None = None,
-                   on_sample: Callable | None = None, on_event: Callable | None = None
-                   ) -> RunResult:
+                   on_sample: Callable | None = None, on_event: Callable | None = None,
+                   live_fatigue: bool | None = None) -> RunResult:
     """Run ``duration`` [s] from the static state, applying ``events`` at whole steps and
     sampling at ``sample_rate`` [Hz]. ``on_sample(sim, result, i)`` is called once sample i
-    of ``result`` is filled, ``on_event(sim, event)`` after each event is applied."""
+    of ``result`` is filled, ``on_event(sim, event)`` after each event is applied.
+    ``live_fatigue`` (default ``fatigue.enabled``) runs the node's streaming fatigue count into
+    ``result.fatigue``, for a recording; a caller that counts the samples afterwards (riser
+    analyze, sweeps) can leave it off and save its cost."""
     if not (math.isfinite(duration) and duration >= 0):
         raise ValueError(f"duration must be finite and >= 0, got {duration}")
     if not (math.isfinite(sample_rate) and sample_rate > 0):
@@ -114,7 +117,8 @@ def run_simulation(cfg: Config, duration: float, events: list[InputEvent] = (),
     out = RunResult(sim.riser.z.copy(), np.zeros(n_s), np.zeros((n_s, nn, 3)),
                     np.zeros((n_s, nn, 2)), np.zeros((n_s, nn, 2)), np.zeros((n_s, nn)),
                     np.zeros((n_s, nn, 2)), np.zeros(n_s), n_steps, 0.0, dt, list(pending))
-    monitor = FatigueMonitor(cfg, nn, start=sim.time) if cfg.fatigue.enabled else None
+    live = cfg.fatigue.enabled if live_fatigue is None else live_fatigue
+    monitor = FatigueMonitor(cfg, nn, start=sim.time) if live else None
     t0 = time.perf_counter()
     k = 0
     i_ev = 0
