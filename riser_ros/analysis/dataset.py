@@ -21,8 +21,8 @@ import numpy as np
 
 from ..model import Config, Riser, load_config
 from ..recording import (IncompleteRecordingError, Salvage, is_complete, read_config_text,
-                         read_recording, read_run_metadata, recording_summary,
-                         resolve_recording)
+                         read_recording, read_run_metadata, recording_files,
+                         recording_summary)
 from ..recording.cdr import CdrError, MultiArrayDecoder, decode_float64, decode_vector3_stamped
 from ..recording.run_format import (CONFIG_ATTACHMENT_NAME, KEY_CONFIG, KEY_NODE_ELEVATIONS,
                                     RUN_METADATA_NAME)
@@ -37,6 +37,9 @@ __all__ = ["OUTPUT_COLUMNS", "Series", "Recovery", "Dataset",
 OUTPUT_COLUMNS = {"displacements": 3, "bending_moments": 2, "tension": 2, "fatigue": 3}
 _SCALAR_INPUTS = ("flow_rate", "top_tension")
 _PROGRESS_EVERY = 2048
+#: The most a row buffer preallocates from the message counts of a summary [bytes]: the counts
+#: are read from the file, so a damaged one must not size an allocation (the buffer doubles).
+_PREALLOCATE_BYTES = 1 << 26
 
 
 def topic_key(topic: str) -> str:
@@ -116,13 +119,15 @@ class _Rows:
     """Rows (time [ns], array) appended into a preallocated, doubling buffer."""
 
     def __init__(self, capacity: int) -> None:
-        self.capacity = max(int(capacity), 16)
+        self.capacity = max(min(int(capacity), _PREALLOCATE_BYTES // 8), 16)
         self.times = np.empty(self.capacity, dtype=np.int64)
         self.values: np.ndarray | None = None
         self.n = 0
 
     def append(self, t_ns: int, row: np.ndarray) -> bool:
         if self.values is None:
+            self.capacity = max(min(self.capacity, _PREALLOCATE_BYTES // max(row.nbytes, 1)), 16)
+            self.times = np.empty(self.capacity, dtype=np.int64)
             self.values = np.empty((self.capacity,) + row.shape, dtype=np.float64)
         elif row.shape != self.values.shape[1:]:
             return False
@@ -206,16 +211,82 @@ class _Collector:
             self._reject(key)
 
 
-def _open_messages(path: Path, allow_incomplete: bool):
-    """(message iterator, expected counts per topic, total or None, salvage or None)."""
-    if is_complete(path):
-        summary = recording_summary(path)
-        return (read_recording(path, decoder="raw"), dict(summary.topic_counts),
-                summary.message_count, None)
-    if not allow_incomplete:
-        raise IncompleteRecordingError(f"recording {path} is incomplete (not finished)")
-    salvage = Salvage(path)
-    return salvage.messages(decoder="raw"), {}, None, salvage
+class _Files:
+    """The files of a recording (one, or the parts of a split one), read as one stream:
+    finished files through their index, unfinished ones (a killed run's last file) by salvage."""
+
+    def __init__(self, source: str | os.PathLike[str], allow_incomplete: bool) -> None:
+        self.source = source
+        self.files = recording_files(source)
+        self.salvages = {f: Salvage(f) for f in self.files if not is_complete(f)}
+        if self.salvages and not allow_incomplete:
+            raise IncompleteRecordingError(
+                f"recording {next(iter(self.salvages))} is incomplete (not finished)")
+        self.summaries = {f: recording_summary(f) for f in self.files
+                          if f not in self.salvages}
+        self.expected: dict[str, int] = {}
+        for summary in self.summaries.values():
+            for topic, count in summary.topic_counts.items():
+                self.expected[topic] = self.expected.get(topic, 0) + count
+        self.total = None if self.salvages else sum(s.message_count
+                                                     for s in self.summaries.values())
+
+    @property
+    def label(self) -> Path:
+        """The file, or the run directory of a split recording."""
+        return self.files[0] if len(self.files) == 1 else self.files[0].parent
+
+    def messages(self):
+        if not self.salvages:
+            yield from read_recording(self.source, decoder="raw")
+            return
+        for f in self.files:
+            salvage = self.salvages.get(f)
+            yield from (read_recording(f, decoder="raw") if salvage is None
+                        else salvage.messages(decoder="raw"))
+
+    def recovery(self, n: int, warnings: list[str]) -> Recovery:
+        """How much was read, after :meth:`messages` (n messages); warns of truncation."""
+        reports = {f: s.report for f, s in self.salvages.items() if s.report is not None}
+        if not reports:
+            return Recovery(True, n)
+        whole = [f for f in self.files if f not in self.salvages]
+        sizes = sum(f.stat().st_size for f in whole)
+        where = (lambda f: f"{f.name}: ") if len(self.files) > 1 else (lambda f: "")
+        for f, r in reports.items():
+            if not r.complete:
+                warnings.append(f"truncated recording: {where(f)}recovered "
+                                f"{r.messages_recovered} messages, {r.bytes_recovered} of "
+                                f"{r.bytes_total} bytes ({r.stop_reason})")
+        return Recovery(all(r.complete for r in reports.values()),
+                        sum(self.summaries[f].message_count for f in whole)
+                        + sum(r.messages_recovered for r in reports.values()),
+                        sum(self.summaries[f].chunk_count for f in whole)
+                        + sum(r.chunks_recovered for r in reports.values()),
+                        sizes + sum(r.bytes_total for r in reports.values()),
+                        sizes + sum(r.bytes_recovered for r in reports.values()),
+                        "; ".join(where(f) + r.stop_reason for f, r in reports.items()
+                                  if r.stop_reason))
+
+    def run_metadata(self) -> tuple[dict[str, str], str | None]:
+        """(the ``riser_ros`` metadata items, the config.yaml attachment text or None) of the
+        first file (every file of a split recording carries them)."""
+        return _run_metadata(self.files[0], self.salvages.get(self.files[0]))
+
+
+def _split_part_warning(source: str | os.PathLike[str], files: list[Path]) -> str | None:
+    """A warning if ``source`` is one file of a split recording (read alone)."""
+    p = Path(source)
+    if len(files) != 1 or p.is_dir() or p.name == "metadata.yaml":
+        return None
+    try:
+        parts = recording_files(p.parent)
+    except (OSError, ValueError):
+        return None
+    if len(parts) > 1 and p.resolve() in {f.resolve() for f in parts}:
+        return (f"{p.name} is one of the {len(parts)} files of a split recording: read alone; "
+                f"give the directory {p.parent} to read the whole run")
+    return None
 
 
 def _run_metadata(path: Path, salvage: Salvage | None) -> tuple[dict[str, str], str | None]:
@@ -264,7 +335,9 @@ def _elevation(col: _Collector, meta: dict[str, str], cfg: Config, n_nodes: int 
 def load_dataset(source: str | os.PathLike[str], *,
                  topics: Iterable[str] | None = None, progress: bool = True,
                  allow_incomplete: bool = True) -> Dataset:
-    """Load a recording (an ``.mcap`` file or a run directory holding one).
+    """Load a recording: an ``.mcap`` file (read alone, even if it is one part of a split
+    recording: a warning says so), or a run directory or its metadata.yaml (every file of a
+    split recording, as one run).
 
     topics: output topics to load (keys of OUTPUT_COLUMNS; default all); inputs,
     elevations and counts are always read. A truncated file is read by salvage (unless
@@ -276,12 +349,11 @@ def load_dataset(source: str | os.PathLike[str], *,
         raise ValueError(f"unknown output topics {sorted(wanted - set(OUTPUT_COLUMNS))} "
                          f"(known: {', '.join(OUTPUT_COLUMNS)})")
     t_start = time.perf_counter()
-    path = resolve_recording(source)
-    messages, expected, total, salvage = _open_messages(path, allow_incomplete)
-    col = _Collector(expected, wanted)
-    bar = TextProgress(total, f"reading {path.name}", enabled=progress)
+    files = _Files(source, allow_incomplete)
+    col = _Collector(files.expected, wanted)
+    bar = TextProgress(files.total, f"reading {files.label.name}", enabled=progress)
     n = 0
-    for topic, t_ns, data, *_ in messages:
+    for topic, t_ns, data, *_ in files.messages():
         col.add(topic, t_ns, data)
         n += 1
         if n % _PROGRESS_EVERY == 0:
@@ -289,16 +361,11 @@ def load_dataset(source: str | os.PathLike[str], *,
     bar.update(n)
     bar.close()
     warnings: list[str] = []
-    if salvage is not None and salvage.report is not None:
-        r = salvage.report
-        recovery = Recovery(r.complete, r.messages_recovered, r.chunks_recovered,
-                            r.bytes_total, r.bytes_recovered, r.stop_reason)
-        if not r.complete:
-            warnings.append(f"truncated recording: recovered {r.messages_recovered} messages, "
-                            f"{r.bytes_recovered} of {r.bytes_total} bytes ({r.stop_reason})")
-    else:
-        recovery = Recovery(True, n)
-    meta, attachment = _run_metadata(path, salvage)
+    part = _split_part_warning(source, files.files)
+    if part:
+        warnings.append(part)
+    recovery = files.recovery(n, warnings)
+    meta, attachment = files.run_metadata()
     cfg, cfg_source = _config(meta, attachment, warnings)
     t0 = 0 if col.t0 is None else col.t0
     outputs: dict[str, Series] = {}
@@ -323,5 +390,5 @@ def load_dataset(source: str | os.PathLike[str], *,
             times = (np.array([t for t, _ in items], dtype=np.int64) - t0) * 1e-9
             inputs[key] = Series(times, np.array([v for _, v in items], dtype=float))
     profiles = [((t - t0) * 1e-9, table) for t, table in col.profiles]
-    return Dataset(str(path), t0, cfg, cfg_source, elevation, z_source, outputs, inputs,
+    return Dataset(str(files.label), t0, cfg, cfg_source, elevation, z_source, outputs, inputs,
                    profiles, col.counts, recovery, meta, time.perf_counter() - t_start, warnings)

@@ -23,6 +23,11 @@ from ..recording import run_format as rf
 from ..recording.cdr import decode_clock, decode_multiarray
 from ..recording.inputs import INPUT_TOPICS, apply_input, decode_input
 
+#: The longest stretch of simulated time replayed between two messages (or from 0 to the
+#: first) [s]: a recording has an output every sample (or a /clock every tick), so a longer
+#: jump is a damaged time stamp (or a recording started late in a long run).
+MAX_ADVANCE_S = 600.0
+
 #: Output topics compared, by their last name component, and the replayed quantity.
 COMPARED = ("displacements", "bending_moments", "tension", "fatigue")
 
@@ -79,10 +84,15 @@ def replay(path, progress: bool = False) -> ReplayReport:
     def advance_to(sim_ns: int) -> None:
         target = int(round(sim_ns * 1e-9 / dt))
         done = int(round(sim.time / dt))
+        if (target - done) * dt > MAX_ADVANCE_S:
+            raise ValueError(f"{path}: a message at simulated time {sim_ns * 1e-9:.6g} s, "
+                             f"{(target - done) * dt:.6g} s after the previous one (more than "
+                             f"{MAX_ADVANCE_S:g} s): a damaged time stamp, or a recording "
+                             "that starts late in a run, is not replayed")
         if target > done:
             sim.step(target - done)
 
-    for rec in read_recording(path, decoder="raw"):
+    for rec in read_recording(path, decoder="raw", allow_incomplete=True):  # cut-off: salvage
         name = _short(rec.topic)
         if name == "clock":
             last_clock_ns = decode_clock(rec.message)

@@ -19,6 +19,9 @@ __all__ = ["SampleGrid", "sample_grid", "on_grid", "segment_length", "spectrogra
 
 #: Relative spread of the sample intervals beyond which a series is resampled onto a grid.
 JITTER_TOLERANCE = 0.01
+#: A uniform grid may hold at most this many times the samples it is made from [-] (more: a
+#: long gap or a damaged time stamp, which interpolation would only paper over).
+MAX_GRID_FACTOR = 4
 MIN_SEGMENT = 16
 
 
@@ -35,7 +38,8 @@ class SampleGrid:
 
 def sample_grid(time: np.ndarray) -> SampleGrid:
     """The grid of sample times (n >= 2,) [s]: the recorded times if their intervals agree
-    with the median interval within JITTER_TOLERANCE, else a uniform grid at that median."""
+    with the median interval within JITTER_TOLERANCE, else a uniform grid at that median
+    (ValueError if that grid would hold more than MAX_GRID_FACTOR times the samples)."""
     t = np.asarray(time, dtype=float)
     if t.size < 2:
         raise ValueError(f"{t.size} samples: at least two are needed for a sample rate")
@@ -45,7 +49,11 @@ def sample_grid(time: np.ndarray) -> SampleGrid:
         raise ValueError("sample times do not increase (median interval <= 0)")
     if np.max(np.abs(steps - dt)) <= JITTER_TOLERANCE * dt:
         return SampleGrid(dt, 1.0 / dt, t, False)
-    n = int(math.floor((t[-1] - t[0]) / dt + 1e-9)) + 1
+    span = float(t[-1] - t[0])
+    if span > MAX_GRID_FACTOR * t.size * dt:
+        raise ValueError(f"{t.size} samples {dt:.4g} s apart span {span:.6g} s: a gap or a "
+                         "damaged time stamp; not resampled")
+    n = int(math.floor(span / dt + 1e-9)) + 1
     return SampleGrid(dt, 1.0 / dt, t[0] + dt * np.arange(n), True)
 
 

@@ -9,6 +9,7 @@ Typical use (payloads are CDR bytes, e.g. from :mod:`.cdr`; times in [ns])::
     rec.add_topic("/flow_rate", "std_msgs/msg/Float64", run_format.INPUT_QOS)
     rec.write("/flow_rate", encode_float64(1e-4), log_time_ns)
     rec.close()                                   # runs/demo/demo_0.mcap + metadata.yaml
+    # Recorder(..., max_file_size=..., max_duration=...) splits: demo_1.mcap, demo_2.mcap, ...
     for topic, log_time_ns, data, *_ in read_recording("runs/demo"):
         ...
 
@@ -18,6 +19,7 @@ A whole run (outputs, inputs, clock, marker) is written by
 
 from . import run_format
 from .bag_metadata import METADATA_VERSION, bag_information, metadata_file_yaml
+from .bounded_reader import DamagedRecordingError
 from .decoding import DECODERS, RecordedMessage
 from .definitions import (SEPARATOR, MessageDefinitionError, message_definition,
                           msg_dependencies, type_description_hash)
@@ -28,7 +30,7 @@ from .reader import (IncompleteRecordingError, RecordingSummary, is_complete,
 from .recorder import Recorder, RecorderStatus
 from .run_format import CONFIG_ATTACHMENT_NAME, RUN_METADATA_NAME, Qos
 from .salvage import Salvage, SalvageReport, salvage_report
-from .sources import resolve_recording
+from .sources import recording_files, resolve_recording
 
 __all__ = ["run_format", "METADATA_VERSION", "bag_information", "metadata_file_yaml",
            "DECODERS", "RecordedMessage", "SEPARATOR", "MessageDefinitionError",
@@ -37,4 +39,5 @@ __all__ = ["run_format", "METADATA_VERSION", "bag_information", "metadata_file_y
            "RecordingSummary", "is_complete", "read_attachment", "read_config_text",
            "read_metadata_records", "read_recording", "read_run_metadata", "recording_summary",
            "CONFIG_ATTACHMENT_NAME", "RUN_METADATA_NAME", "Qos", "Recorder", "RecorderStatus",
-           "Salvage", "SalvageReport", "salvage_report", "resolve_recording"]
+           "Salvage", "SalvageReport", "salvage_report", "recording_files", "resolve_recording",
+           "DamagedRecordingError"]

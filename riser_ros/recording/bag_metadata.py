@@ -1,4 +1,5 @@
-"""rosbag2 bag information (metadata version 9, as Jazzy writes it) for one-file MCAP bags.
+"""rosbag2 bag information (metadata version 9, as Jazzy writes it) for MCAP bags of one file or
+split into several.
 
 The layout follows rosbag2_storage's ``YAML::convert<BagMetadata>::encode``: version,
 storage_identifier, duration {nanoseconds}, starting_time {nanoseconds_since_epoch},
@@ -37,16 +38,33 @@ class TopicEntry:
     message_count: int = 0
 
 
-def bag_information(*, relative_path: str, topics: Sequence[TopicEntry], message_count: int,
-                    start_ns: int, end_ns: int, ros_distro: str = "jazzy",
-                    custom_data: Mapping[str, str] | None = None) -> dict[str, Any]:
-    """The BagMetadata map for one MCAP file.
+def _file_item(path: str, start_ns: int, end_ns: int, message_count: int) -> dict[str, Any]:
+    if end_ns < start_ns:
+        raise ValueError(f"{path}: end time {end_ns} ns precedes start time {start_ns} ns")
+    return {"path": path, "starting_time": {"nanoseconds_since_epoch": int(start_ns)},
+            "duration": {"nanoseconds": int(end_ns - start_ns)},
+            "message_count": int(message_count)}
 
-    ``start_ns``/``end_ns`` are the first and last message log times [ns] (0, 0 for an empty
-    bag); duration = end - start [ns].
+
+def bag_information(*, relative_path: str | None = None, topics: Sequence[TopicEntry],
+                    message_count: int, start_ns: int, end_ns: int, ros_distro: str = "jazzy",
+                    custom_data: Mapping[str, str] | None = None,
+                    files: Sequence[tuple[str, int, int, int]] | None = None
+                    ) -> dict[str, Any]:
+    """The BagMetadata map of a bag of one MCAP file (``relative_path``) or of several
+    (``files``: (relative path, first and last log time [ns], message count) per file, in
+    order, as rosbag2 lists a split bag).
+
+    ``start_ns``/``end_ns`` are the first and last message log times [ns] of the whole bag
+    (0, 0 for an empty bag); duration = end - start [ns].
     """
     if end_ns < start_ns:
         raise ValueError(f"end time {end_ns} ns precedes start time {start_ns} ns")
+    if files is None:
+        if relative_path is None:
+            raise ValueError("bag_information needs relative_path or files")
+        files = [(relative_path, start_ns, end_ns, message_count)]
+    items = [_file_item(*f) for f in files]
     duration = {"nanoseconds": int(end_ns - start_ns)}
     starting = {"nanoseconds_since_epoch": int(start_ns)}
     return {
@@ -64,9 +82,8 @@ def bag_information(*, relative_path: str, topics: Sequence[TopicEntry], message
             for t in topics],
         "compression_format": "",
         "compression_mode": "",
-        "relative_file_paths": [relative_path],
-        "files": [{"path": relative_path, "starting_time": dict(starting),
-                   "duration": dict(duration), "message_count": int(message_count)}],
+        "relative_file_paths": [item["path"] for item in items],
+        "files": items,
         "custom_data": {str(k): str(v) for k, v in (custom_data or {}).items()},
         "ros_distro": ros_distro,
     }

@@ -17,6 +17,7 @@ visualization_msgs/Marker; the decoders read either byte order.
 
 from __future__ import annotations
 
+import functools
 import struct
 from typing import NamedTuple
 
@@ -228,19 +229,25 @@ def encode_multiarray(values: np.ndarray, labels: tuple[str, ...] = ()) -> bytes
     """Little-endian CDR of a Float64MultiArray holding ``values`` (any shape, float64) with
     one ``layout.dim`` per axis (label, size, stride = product of the sizes from that axis
     on), ``data_offset`` 0 — the layout the node publishes. Without labels (and a 1-D array)
-    the dims are still written, labelled ""."""
+    the dims are still written, labelled "". The bytes before the data depend only on the
+    shape and labels, so they are built once per layout and the data appended in bulk."""
     arr = np.ascontiguousarray(values, dtype="<f8")
-    shape = arr.shape
-    if labels and len(labels) != len(shape):
-        raise ValueError(f"{len(labels)} labels for an array of {len(shape)} dimensions")
+    if labels and len(labels) != arr.ndim:
+        raise ValueError(f"{len(labels)} labels for an array of {arr.ndim} dimensions")
+    return _multiarray_header(arr.shape, tuple(labels)) + arr.tobytes()
+
+
+@functools.lru_cache(maxsize=256)
+def _multiarray_header(shape: tuple[int, ...], labels: tuple[str, ...]) -> bytes:
+    """Encapsulation, layout and the data sequence's length and alignment of a
+    Float64MultiArray of ``shape`` (see :func:`encode_multiarray`)."""
     out = _Out()
     out.pack("I", 4, len(shape))
     for axis, size in enumerate(shape):
         out.string(labels[axis] if labels else "")
         out.pack("II", 4, size, int(np.prod(shape[axis:])))
-    out.pack("II", 4, 0, arr.size)
+    out.pack("II", 4, 0, int(np.prod(shape)))
     out.pack("", 8)                       # Fast-CDR aligns even an empty float64 sequence
-    out.raw(arr.tobytes())
     return out.payload()
 
 

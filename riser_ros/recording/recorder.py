@@ -1,6 +1,8 @@
 """The Recorder: CDR payloads to an MCAP file in the rosbag2 layout, off the caller's thread.
 
-``runs/<name>/<name>_0.mcap`` (or any binary stream) plus ``runs/<name>/metadata.yaml``. The
+``runs/<name>/<name>_0.mcap`` (or any binary stream) plus ``runs/<name>/metadata.yaml``; with a
+size or duration limit the run continues in ``<name>_1.mcap``, ``<name>_2.mcap``, ... as rosbag2
+splits a bag. The
 caller hands over serialized messages (CDR bytes, e.g. from :mod:`.cdr`; no ROS needed here)
 and they go to a bounded queue; a writer thread owns the mcap Writer and all file I/O. A full queue drops the message and
 counts it; an error on the writer thread (OSError, disk full, ...) stops the recording, is kept
@@ -29,7 +31,10 @@ from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, IndexType, Writer
 
 from .. import __version__
 from .bag_metadata import TopicEntry, bag_information, metadata_file_yaml, serialized_metadata
+from .chunk_index import install_chunk_index_store
 from .definitions import split_type_name
+from .file_series import FileEntry, SplitPolicy, file_name
+from .heap import trim_heap
 from .run_format import CONFIG_ATTACHMENT_NAME, KEY_CONFIG, KEY_NAME, KEY_PACKAGE_VERSION, \
     RUN_METADATA_NAME
 from .sink import CountingSink
@@ -40,6 +45,7 @@ __all__ = ["Recorder", "RecorderStatus", "RUN_METADATA_NAME", "CONFIG_ATTACHMENT
 
 _LIBRARY = f"riser_ros/{__version__}; {LIBRARY_IDENTIFIER}"
 _MAX_TIME = 1 << 64
+_TRIM_EVERY = 16 << 20     # payload bytes between two heap trims (at least 64 chunks) [bytes]
 
 
 def _time_ns(value: Any, what: str) -> int:
@@ -80,14 +86,19 @@ class Recorder:
     stored in the ``riser_ros`` metadata record and as the ``config.yaml`` attachment.
     metadata: extra string items for the ``riser_ros`` record (e.g. node elevations as JSON).
     overwrite: replace an existing file (otherwise that is an error). poll_interval: writer
-    idle poll [s]. I/O problems never raise here: they show in ``error``/``status``.
+    idle poll [s]. max_file_size [bytes] / max_duration [s] (0: no limit) split the recording
+    into ``<name>_0.mcap``, ``<name>_1.mcap``, ... (see :mod:`.file_series`); each file is
+    complete on its own (header, the ``riser_ros`` record, config attachment, the metadata
+    records so far, every schema and channel, summary) and metadata.yaml lists them all.
+    I/O problems never raise here: they show in ``error``/``status``.
     """
 
     def __init__(self, name: str, *, directory: str | os.PathLike[str] = "runs",
                  stream: BinaryIO | None = None, chunk_size: int = 262144,
                  queue_size: int = 4096, config: Mapping[str, Any] | str | None = None,
                  metadata: Mapping[str, str] | None = None, overwrite: bool = False,
-                 ros_distro: str = "jazzy", poll_interval: float = 0.005) -> None:
+                 ros_distro: str = "jazzy", poll_interval: float = 0.005,
+                 max_file_size: int = 0, max_duration: float = 0.0) -> None:
         if not isinstance(name, str) or not name or name in (".", "..") or "/" in name \
                 or os.sep in name or "\0" in name:
             raise ValueError(f"recording name {name!r} must be a non-empty single path component")
@@ -98,11 +109,14 @@ class Recorder:
         if not (isinstance(poll_interval, (int, float)) and math.isfinite(poll_interval)
                 and 0 < poll_interval <= 1):
             raise ValueError(f"poll_interval must be in (0, 1] s, got {poll_interval!r}")
+        self._policy = SplitPolicy(max_file_size, max_duration)
+        if stream is not None and self._policy.enabled:
+            raise ValueError("max_file_size/max_duration split a recording into files: "
+                             "they need a directory, not a stream")
         self._name = name
         self._stream = stream
         self._dir = None if stream is not None else Path(directory) / name
-        self._path = None if self._dir is None else self._dir / f"{name}_0.mcap"
-        self._relative = f"{name}_0.mcap"
+        self._path = None if self._dir is None else self._dir / file_name(name, 0)
         self._chunk_size = chunk_size
         self._queue_size = queue_size
         self._config = _config_text(config)
@@ -120,6 +134,8 @@ class Recorder:
         self._dropped_writer = 0
         self._written = 0
         self._sink: CountingSink | None = None
+        self._files: list[FileEntry] = [FileEntry(file_name(name, 0))]
+        self._bytes_closed = 0     # bytes of the files already finished [bytes]
         self._closing = False
         self._drained = False      # set by the writer once it stops taking messages
         self._finished = False
@@ -129,6 +145,7 @@ class Recorder:
         self._schema_ids: dict[str, int] = {}
         self._sequence: dict[str, int] = {}
         self._counts: dict[str, int] = {}
+        self._metadata_log: list[tuple[str, dict[str, str]]] = []  # repeated in every file
         self._start_ns: int | None = None
         self._end_ns = 0
         self._thread = threading.Thread(target=self._run, name=f"riser-recorder-{name}")
@@ -137,8 +154,20 @@ class Recorder:
     # ------------------------------------------------------------------ caller side
     @property
     def path(self) -> Path | None:
-        """The MCAP file, or None when recording to a stream."""
+        """The (first) MCAP file, ``<name>_0.mcap``, or None when recording to a stream."""
         return self._path
+
+    @property
+    def directory(self) -> Path | None:
+        """The run directory ``<directory>/<name>``, or None when recording to a stream."""
+        return self._dir
+
+    @property
+    def paths(self) -> list[Path]:
+        """The MCAP files so far, in order (more than one once the recording was split)."""
+        if self._dir is None:
+            return []
+        return [self._dir / f.relative_path for f in list(self._files)]
 
     @property
     def metadata_path(self) -> Path | None:
@@ -168,9 +197,11 @@ class Recorder:
     @property
     def status(self) -> RecorderStatus:
         err = self._error
+        current = None if self._dir is None else self._dir / self._files[-1].relative_path
+        sink = self._sink
         return RecorderStatus(
-            path=self._path, is_open=self.is_open, message_count=self._written,
-            bytes_written=0 if self._sink is None else self._sink.bytes_written,
+            path=current, is_open=self.is_open, message_count=self._written,
+            bytes_written=self._bytes_closed + (0 if sink is None else sink.bytes_written),
             dropped=self.dropped, queued=len(self._queue),
             error=None if err is None else f"{type(err).__name__}: {err}")
 
@@ -267,7 +298,7 @@ class Recorder:
     def _run(self) -> None:
         try:
             writer = self._open()
-            self._loop(writer)
+            writer = self._loop(writer)
             self._finish(writer)
         except BaseException as exc:  # noqa: BLE001 - any failure stops the recording
             self._error = exc
@@ -279,10 +310,15 @@ class Recorder:
             self._finished = True
 
     def _open(self) -> Writer:
+        """Start the current file: header, the ``riser_ros`` record, the config attachment,
+        the metadata records so far and every declared topic (so each file reads alone)."""
         if self._stream is None:
-            assert self._dir is not None and self._path is not None
+            assert self._dir is not None
             self._dir.mkdir(parents=True, exist_ok=True)
-            sink = CountingSink(open(self._path, "wb" if self._overwrite else "xb"), owned=True)
+            path = self._dir / self._files[-1].relative_path
+            if self._overwrite and len(self._files) == 1:
+                self._remove_stale()
+            sink = CountingSink(open(path, "wb" if self._overwrite else "xb"), owned=True)
         else:
             sink = CountingSink(self._stream, owned=False)
         self._sink = sink
@@ -290,6 +326,7 @@ class Recorder:
                         index_types=IndexType.ALL, repeat_channels=True, repeat_schemas=True,
                         use_chunking=True, use_statistics=True, use_summary_offsets=True,
                         enable_crcs=True)
+        install_chunk_index_store(writer)
         writer.start(profile="ros2", library=_LIBRARY)
         record = {KEY_NAME: self._name, KEY_PACKAGE_VERSION: __version__}
         if self._config is not None:
@@ -301,7 +338,23 @@ class Recorder:
             writer.add_attachment(create_time=now, log_time=now, name=CONFIG_ATTACHMENT_NAME,
                                   media_type="application/yaml",
                                   data=self._config.encode("utf-8"))
+        for name, items in self._metadata_log:
+            writer.add_metadata(name, items)
+        self._channels.clear()
+        self._schema_ids.clear()
+        self._register_new(writer)
         return writer
+
+    def _remove_stale(self) -> None:
+        """Overwriting: drop the old metadata.yaml and the later files of an old split run."""
+        assert self._dir is not None
+        stale = [self._dir / "metadata.yaml"]
+        k = 1
+        while (self._dir / file_name(self._name, k)).exists():
+            stale.append(self._dir / file_name(self._name, k))
+            k += 1
+        for path in stale:
+            path.unlink(missing_ok=True)
 
     def _register(self, writer: Writer, spec: TopicSpec) -> int:
         schema_id = self._schema_ids.get(spec.type_name)
@@ -325,10 +378,21 @@ class Recorder:
         while self._control:
             name, items = self._control.popleft()
             writer.add_metadata(name, items)
+            if self._policy.enabled:
+                self._metadata_log.append((name, items))
 
-    def _loop(self, writer: Writer) -> None:
+    def _next_file(self, writer: Writer) -> Writer:
+        """Finish the current file and start ``<name>_<k+1>.mcap``; returns its writer."""
+        self._finish_file(writer)
+        self._files.append(FileEntry(file_name(self._name, len(self._files))))
+        return self._open()
+
+    def _loop(self, writer: Writer) -> Writer:
         seen_version = -1
         main = threading.main_thread()
+        policy = self._policy
+        trim_every = max(_TRIM_EVERY, 64 * self._chunk_size)
+        since_trim = 0
         while True:
             if self._topics_version != seen_version:
                 seen_version = self._topics_version
@@ -341,10 +405,18 @@ class Recorder:
                 if self._closing or not main.is_alive():
                     self._drained = True
                     if not self._queue:
-                        return
+                        return writer
                     continue
                 time.sleep(self._poll)
                 continue
+            current = self._files[-1]
+            if policy.enabled and self._sink is not None and policy.should_split(
+                    current, self._sink.bytes_written, batch[0][2]):
+                writer = self._next_file(writer)
+                current = self._files[-1]
+            if since_trim >= trim_every:   # flat RSS: see .heap
+                since_trim = 0
+                trim_heap()
             for k, (topic, data, log_time, publish) in enumerate(batch):
                 channel = self._channels.get(topic)
                 if channel is None:
@@ -358,28 +430,41 @@ class Recorder:
                 self._sequence[topic] = sequence + 1
                 self._counts[topic] += 1
                 self._written += 1
+                current.add(log_time)
+                since_trim += len(data)
                 self._start_ns = (log_time if self._start_ns is None
                                   else min(self._start_ns, log_time))
                 self._end_ns = max(self._end_ns, log_time)
 
     def bag_information(self) -> dict[str, Any]:
-        """The rosbag2 (v9) bag information of what has been written so far."""
+        """The rosbag2 (v9) bag information of what has been written so far (every file)."""
         topics = [TopicEntry(s.name, s.type_name, list(s.qos_profiles), s.type_hash,
                              self._counts.get(s.name, 0))
-                  for s in list(self._topics.values()) if s.name in self._channels]
+                  for s in list(self._topics.values()) if s.name in self._counts]
         start = 0 if self._start_ns is None else self._start_ns
         end = 0 if self._start_ns is None else self._end_ns
-        return bag_information(relative_path=self._relative, topics=topics,
-                               message_count=self._written, start_ns=start, end_ns=end,
-                               ros_distro=self._ros_distro)
+        files = [(f.relative_path, f.start_ns or 0, f.end_ns if f.start_ns is not None else 0,
+                  f.message_count) for f in list(self._files)]
+        return bag_information(topics=topics, message_count=self._written, start_ns=start,
+                               end_ns=end, ros_distro=self._ros_distro, files=files)
 
-    def _finish(self, writer: Writer) -> None:
+    def _finish_file(self, writer: Writer) -> dict[str, Any]:
+        """Complete the current file (rosbag2 record, summary, footer) and close it."""
         self._register_new(writer)
         self._process_control(writer)
         info = self.bag_information()
         writer.add_metadata("rosbag2", {"serialized_metadata": serialized_metadata(info)})
         writer.finish()
-        self._close_sink()
+        sink = self._sink
+        if sink is not None:
+            self._files[-1].bytes_written = sink.bytes_written
+            self._close_sink()
+            self._sink = None
+            self._bytes_closed += sink.bytes_written
+        return info
+
+    def _finish(self, writer: Writer) -> None:
+        info = self._finish_file(writer)
         if self._dir is not None:
             target = self._dir / "metadata.yaml"
             temporary = self._dir / ".metadata.yaml.tmp"

@@ -36,15 +36,31 @@ __all__ = ["SIM_EPOCH_NS", "SOURCE_OFFLINE", "SOURCE_NODE", "run_name", "stamp_n
 SIM_EPOCH_NS = 0
 
 
+_MAX_NAME_TRIES = 100000
+
+
 def run_name(prefix: str = "riser", directory: str | Path | None = None) -> str:
     """A run name from the wall clock, e.g. ``riser_20261212_093015`` (local time), with a
-    ``_2``, ``_3``, ... suffix if ``directory`` already holds a run of that name."""
+    ``_2``, ``_3``, ... suffix if ``directory`` already holds a run of that name.
+
+    With ``directory`` the name is reserved: its run directory is created here with one atomic
+    ``os.mkdir`` per candidate (made with its parents if needed), so two processes or threads
+    picking a name in the same second get distinct names. The Recorder then writes into that
+    (empty) directory. OSError if the directory cannot be made.
+    """
     base = f"{prefix}_{time.strftime('%Y%m%d_%H%M%S')}"
-    name, k = base, 1
-    while directory is not None and (Path(directory) / name).exists():
-        k += 1
-        name = f"{base}_{k}"
-    return name
+    if directory is None:
+        return base
+    parent = Path(directory)
+    parent.mkdir(parents=True, exist_ok=True)
+    name = base
+    for k in range(2, _MAX_NAME_TRIES + 2):
+        try:
+            os.mkdir(parent / name)
+            return name
+        except FileExistsError:
+            name = f"{base}_{k}"
+    raise OSError(f"no free run name {base}_N in {parent} after {_MAX_NAME_TRIES} tries")
 
 
 def stamp_ns(seconds: float) -> int:
@@ -62,14 +78,17 @@ class RunRecorder:
     at the simulated time of the last /clock before it); frame_id: the marker's frame;
     chunk_size [bytes] and queue_size [messages] default to the config's / the Recorder's;
     overwrite: replace an existing recording of that name; sim_epoch_ns: the log time of
-    simulated time zero [ns] that offline writers use (stored in the metadata for replay).
+    simulated time zero [ns] that offline writers use (stored in the metadata for replay);
+    max_file_size [bytes] / max_duration [s] default to the config's ``recording.*`` (0: one
+    file); beyond them the run continues in ``<name>_1.mcap``, ``<name>_2.mcap``, ...
     """
 
     def __init__(self, config: Config, elevation: np.ndarray, name: str | None = None,
                  directory: str | Path | None = None, namespace: str = "/",
                  source: str = SOURCE_OFFLINE, frame_id: str = "riser",
                  chunk_size: int | None = None, queue_size: int = 4096,
-                 overwrite: bool = False, sim_epoch_ns: int = SIM_EPOCH_NS) -> None:
+                 overwrite: bool = False, sim_epoch_ns: int = SIM_EPOCH_NS,
+                 max_file_size: int | None = None, max_duration: float | None = None) -> None:
         rec = config.recording
         directory = directory or rec.directory
         self.name = name or run_name(directory=directory)
@@ -79,6 +98,10 @@ class RunRecorder:
                                  chunk_size=chunk_size or rec.chunk_size,
                                  queue_size=queue_size, config=dump_yaml(config),
                                  overwrite=overwrite,
+                                 max_file_size=(rec.max_file_size if max_file_size is None
+                                                else max_file_size),
+                                 max_duration=(rec.max_duration if max_duration is None
+                                               else max_duration),
                                  metadata={rf.KEY_PACKAGE_VERSION: __version__,
                                            rf.KEY_NODE_ELEVATIONS: json.dumps(
                                                self._elevation.tolist()),
@@ -102,8 +125,18 @@ class RunRecorder:
 
     @property
     def path(self) -> Path | None:
-        """The .mcap file being written."""
+        """The first .mcap file, ``<name>_0.mcap``."""
         return self.recorder.path
+
+    @property
+    def directory(self) -> Path | None:
+        """The run directory (what readers take for a split recording)."""
+        return self.recorder.directory
+
+    @property
+    def paths(self) -> list[Path]:
+        """The .mcap files written so far, in order."""
+        return self.recorder.paths
 
     @property
     def status(self) -> RecorderStatus:
@@ -201,8 +234,10 @@ def record_arrays(run: RunArrays, config: Config, name: str, directory: str | os
                   chunk_size: int = 1 << 20) -> Path:
     """Record ``run`` as ``riser sim`` would (node elevations, then per sample the inputs due
     by then, the outputs with the marker and /clock; log time = ``epoch_ns`` + time [ns]) to
-    ``<directory>/<name>/<name>_0.mcap``, replacing it; returns the MCAP path. ValueError for
-    inconsistent shapes, OSError if the recording failed or dropped messages."""
+    ``<directory>/<name>/<name>_0.mcap``, replacing it; returns the MCAP path, or the run
+    directory if the config's ``recording.max_file_size``/``max_duration`` split it into several
+    files. ValueError for inconsistent shapes, OSError if the recording failed or dropped
+    messages."""
     t = np.asarray(run.time, dtype=float)
     n_s, n = t.size, np.asarray(run.elevation).size
     for key, arr, cols in (("displacement", run.displacement, 3),
@@ -242,5 +277,5 @@ def record_arrays(run: RunArrays, config: Config, name: str, directory: str | os
     if status.error or status.dropped:
         raise OSError(f"recording {name} failed: {status.error or ''} "
                       f"({status.dropped} messages dropped)")
-    assert rec.path is not None
-    return rec.path
+    assert rec.path is not None and rec.directory is not None
+    return rec.path if len(rec.paths) == 1 else rec.directory

@@ -1,11 +1,13 @@
 """Recovery of a truncated MCAP (a run killed with SIGKILL: no summary, no footer, maybe half a
 chunk).
 
-The file is read record by record with mcap's StreamReader; reading stops at the first record
-that is cut off or damaged (end of data, a bad length, a chunk whose CRC or zstd frame fails).
+The file is read record by record by :mod:`.bounded_reader` (no length is trusted beyond the
+file); reading stops at the first record that is cut off or damaged (end of data, a bad
+length, a chunk whose size, CRC or zstd frame fails).
 Every message of every complete chunk before that point is kept, together with the schemas,
-channels, metadata records and attachments seen so far. A complete file is read the same way
-and reported as complete.
+channels, metadata records and attachments seen so far. A chunk whose framing is intact but
+whose contents are damaged (CRC or zstd failure: a bit flip) is stepped over and counted, and
+reading goes on after it. A complete file is read the same way and reported as complete.
 """
 
 from __future__ import annotations
@@ -16,17 +18,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
 
-from mcap.exceptions import McapError
-from mcap.records import Attachment, Channel, Chunk, Footer, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.opcode import Opcode
+from mcap.records import (Attachment, Channel, Chunk, Footer, Header, Message, Metadata,
+                          Schema)
 
+from .bounded_reader import (BoundedStream, DamagedRecordingError, chunk_records, read_magic,
+                             read_record)
 from .decoding import Decoder, MessageDecoder, RecordedMessage
 from .sources import open_source
 
 __all__ = ["SalvageReport", "Salvage", "salvage_report"]
-
-_READ_ERRORS = (McapError, struct.error, ValueError, EOFError, UnicodeDecodeError, KeyError)
-
 
 @dataclass(frozen=True)
 class SalvageReport:
@@ -36,7 +37,9 @@ class SalvageReport:
     messages_recovered: complete chunks and the messages they (and any unchunked message
     records) hold; topic_counts: recovered messages per topic; bytes_total: file size [bytes];
     bytes_recovered: end of the last complete record [bytes]; stop_reason: why reading stopped
-    ("" if complete).
+    ("" if complete); chunks_skipped / bytes_skipped: damaged chunks (CRC or zstd failure,
+    framing intact) that were stepped over and their size [bytes] (included in
+    bytes_recovered, which counts how far reading got).
     """
 
     complete: bool
@@ -46,6 +49,8 @@ class SalvageReport:
     bytes_total: int
     bytes_recovered: int
     stop_reason: str
+    chunks_skipped: int = 0
+    bytes_skipped: int = 0
 
 
 @dataclass
@@ -57,9 +62,13 @@ class _State:
     chunks: int = 0
     messages: int = 0
     topic_counts: dict[str, int] = field(default_factory=dict)
+    header: Header | None = None
     end: int = 0
     complete: bool = False
     reason: str = ""
+    skipped: int = 0
+    skipped_bytes: int = 0
+    first_skip: str = ""
 
 
 class Salvage:
@@ -84,6 +93,11 @@ class Salvage:
         return self._state.channels
 
     @property
+    def header(self) -> Header | None:
+        """The file's Header record (profile, library), or None if it was not read."""
+        return self._state.header
+
+    @property
     def metadata(self) -> list[Metadata]:
         return self._state.metadata
 
@@ -93,38 +107,50 @@ class Salvage:
 
     def _message_records(self, stream: BinaryIO) -> Iterator[Message]:
         state = self._state
-        records = StreamReader(stream, emit_chunks=True, validate_crcs=False).records
+        bounded = BoundedStream(stream)
+        try:
+            read_magic(bounded)
+        except DamagedRecordingError as exc:
+            state.reason = str(exc)
+            return
+        state.end = bounded.tell()
         while True:
             start = state.end
+            if start == bounded.size:
+                state.reason = f"cut off at byte {start}: no footer"
+                return
+            opcode = record = None
             try:
-                record = next(records)
-            except StopIteration:
-                state.complete = True
-                state.end = stream.tell()
+                opcode, record = read_record(bounded)
+                if isinstance(record, Chunk):
+                    inner = chunk_records(record, validate_crc=True)
+                elif isinstance(record, Footer):
+                    read_magic(bounded)
+            except (DamagedRecordingError, struct.error) as exc:
+                if isinstance(record, Chunk):   # framing intact, contents not: step over it
+                    state.skipped += 1
+                    state.skipped_bytes += bounded.tell() - start
+                    state.first_skip = state.first_skip or f"at byte {start}: {exc}"
+                    state.end = bounded.tell()
+                    continue
+                what = "damaged chunk" if opcode == Opcode.CHUNK else "record"
+                state.reason = f"{what} at byte {start}: {exc}"
                 return
-            except _READ_ERRORS as exc:
-                state.reason = (f"{type(exc).__name__} {exc}".strip()
-                                + f" reading the record after byte {start}")
-                return
+            state.end = bounded.tell()
             if isinstance(record, Chunk):
-                try:
-                    inner = breakup_chunk(record, validate_crc=True)
-                except Exception as exc:  # noqa: BLE001 - zstd/CRC failures of a damaged chunk
-                    state.reason = f"damaged chunk after byte {start}: {type(exc).__name__} {exc}"
-                    return
                 state.chunks += 1
-                state.end = stream.tell()
                 for item in inner:
                     if isinstance(item, Message):
                         yield item
                     else:
                         self._keep(item)
-                continue
-            state.end = stream.tell()
-            if isinstance(record, Message):
+            elif isinstance(record, Message):
                 yield record
             elif isinstance(record, Footer):
-                continue
+                state.complete = True
+                return
+            elif isinstance(record, Header):
+                state.header = record
             else:
                 self._keep(record)
 
@@ -139,11 +165,9 @@ class Salvage:
         elif isinstance(record, Attachment):
             state.attachments.append(record)
 
-    def messages(self, topics: Iterable[str] | None = None, *, decoder: Decoder = "raw"
-                 ) -> Iterator[RecordedMessage]:
-        """Recovered messages in file order, decoded with ``decoder`` (see DECODERS)."""
-        wanted = None if topics is None else set(topics)
-        decode = MessageDecoder(decoder)
+    def records(self) -> Iterator[tuple[Schema | None, Channel, Message]]:
+        """Recovered (schema, channel, Message record) in file order, undecoded; :attr:`report`
+        is set once the iteration ends."""
         self._state = _State()
         state = self._state
         with open_source(self._source) as stream:
@@ -157,13 +181,24 @@ class Salvage:
                     break
                 state.messages += 1
                 state.topic_counts[channel.topic] = state.topic_counts.get(channel.topic, 0) + 1
-                if wanted is not None and channel.topic not in wanted:
-                    continue
-                schema = state.schemas.get(channel.schema_id)
-                yield decode(schema, channel, message)
-        self.report = SalvageReport(state.complete and not state.reason, state.chunks,
+                yield state.schemas.get(channel.schema_id), channel, message
+        reason = state.reason
+        if state.skipped:
+            reason = "; ".join(filter(None, (
+                reason, f"skipped {state.skipped} damaged chunk(s) of {state.skipped_bytes} "
+                        f"bytes (the first {state.first_skip})")))
+        self.report = SalvageReport(state.complete and not reason, state.chunks,
                                     state.messages, dict(state.topic_counts), total,
-                                    state.end, state.reason)
+                                    state.end, reason, state.skipped, state.skipped_bytes)
+
+    def messages(self, topics: Iterable[str] | None = None, *, decoder: Decoder = "raw"
+                 ) -> Iterator[RecordedMessage]:
+        """Recovered messages in file order, decoded with ``decoder`` (see DECODERS)."""
+        wanted = None if topics is None else set(topics)
+        decode = MessageDecoder(decoder)
+        for schema, channel, message in self.records():
+            if wanted is None or channel.topic in wanted:
+                yield decode(schema, channel, message)
 
     def scan(self) -> SalvageReport:
         """Read the whole file without decoding; returns (and stores) the report."""
