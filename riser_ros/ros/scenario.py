@@ -13,16 +13,18 @@ Parameters: ``scenario_file`` (default: the installed share/riser_ros/config/sce
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # run as a program: Ctrl-C during the imports ends it quietly
+    from . import startup  # noqa: F401
+
 import sys
 from pathlib import Path
 
-import rclpy
 from geometry_msgs.msg import Vector3Stamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
 from ..model.schedule import Scenario, load_scenario
+from . import shutdown
 from .interface import INPUT_QOS
 
 
@@ -86,25 +88,19 @@ class ScenarioNode(Node):
 
 
 def main(args=None) -> int:
-    """Entry point of ``riser_scenario``: 0 on Ctrl-C or SIGTERM, 1 on a bad scenario."""
-    rclpy.init(args=args)
+    """Entry point of ``riser_scenario``: 0 when Ctrl-C or SIGTERM stops it, 128 + signal when
+    one came before it ran, 1 on a bad scenario (:mod:`.shutdown`)."""
+    stop = shutdown.init(args)
     try:
         node = ScenarioNode()
     except (OSError, ValueError) as exc:
         print(f"riser_scenario: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
+        shutdown.finish(None)
         return 1
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:  # rclpy's RCLError when a signal shut the context mid-callback
-        if node.context.ok():
-            raise
+        return shutdown.spin(node, stop)
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        shutdown.finish(node)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,110 @@
+"""How riser_node and riser_scenario meet SIGINT and SIGTERM, whenever they come.
+
+=====================================  =======================================  ============
+a signal arrives ...                   what happens                             exit status
+=====================================  =======================================  ============
+while Python imports                   :mod:`.startup` ends the process at      128 + signal
+                                       once, no traceback (nothing was done)    (130, 143)
+while ``main()`` builds the node       remembered (:class:`StopRequest`); once  128 + signal
+                                       the node is built it is shut down as
+                                       below, never left half-built
+while the node spins                   rclpy's handlers end the spin; the node  0
+                                       is shut down
+once shutdown has begun (a second      ignored: nothing cuts finishing the      unchanged
+Ctrl-C from a terminal and make, or    recording short
+launch forwarding one, a SIGTERM)
+=====================================  =======================================  ============
+
+So 0 means the executable ran and stopped cleanly, 128 + signal that it was stopped before it
+ran (``ros2 run`` and launch report the child's status), 1 a bad configuration.
+"""
+
+from __future__ import annotations
+
+import signal
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions, install_signal_handlers
+
+#: The signals that stop an executable.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def _ignore(signum: int, frame) -> None:
+    """A Python-level handler that does nothing. While rclpy can still restore its saved
+    handlers (until its shutdown), this rather than SIG_IGN: a signal caught at the C level
+    and then dispatched to SIG_IGN prints "Signal 2 ignored due to race condition"."""
+
+
+class StopRequest:
+    """The first SIGINT or SIGTERM from :func:`init` on. Its handler stays the Python-level
+    one under rclpy's (which chain to it): it never raises, so a signal never cuts a callback
+    in half; rclpy's handler shuts the context down and the spin ends between callbacks."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, signum: int, frame) -> None:
+        if self.signum is None:
+            self.signum = signum
+
+    @property
+    def exit_status(self) -> int:
+        """128 + the signal's number [-] (130 for SIGINT); 0 if none came."""
+        return 0 if self.signum is None else 128 + self.signum
+
+
+def init(args=None) -> StopRequest:
+    """``rclpy.init(args)`` with SIGINT and SIGTERM only noted in a :class:`StopRequest` (rclpy
+    installs its handlers in :func:`install_rclpy_handlers`), so that a signal while the node
+    is built never leaves it half-built."""
+    stop = StopRequest()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    return stop
+
+
+def install_rclpy_handlers() -> None:
+    """rclpy's SIGINT and SIGTERM handlers, on top of the :class:`StopRequest`'s: from now on a
+    signal shuts the rclpy context down, which ends a spin."""
+    install_signal_handlers(SignalHandlerOptions.ALL)
+
+
+def spin(node: Node, stop: StopRequest) -> int:
+    """Spin ``node`` until SIGINT, SIGTERM or an external shutdown; the exit status: 0, or
+    128 + signal if one came while the node was built (then it is not spun at all)."""
+    install_rclpy_handlers()
+    if stop.signum is not None:
+        return stop.exit_status
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RuntimeError:  # rclpy's RCLError
+        if node.context.ok():
+            raise
+        # the signal handler shut the context down in the middle of a callback: a normal end
+    return 0
+
+
+def ignore_signals() -> None:
+    """From now on SIGINT and SIGTERM do nothing (rclpy's handlers are replaced too)."""
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, _ignore)
+
+
+def finish(node: Node | None) -> None:
+    """Destroy ``node`` (a node finishes its recording there) and shut rclpy down, with every
+    further SIGINT or SIGTERM ignored from the first line on."""
+    ignore_signals()
+    if node is not None:
+        node.destroy_node()
+    rclpy.try_shutdown()
+    # SIG_IGN at last: Python's finalization, after main() returns, resets a signal that has a
+    # Python-level handler to SIG_DFL (a late signal would then kill the process: status -2),
+    # but leaves an ignored one ignored
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
