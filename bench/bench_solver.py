@@ -1,123 +1,89 @@
 #!/usr/bin/env python3
-"""Solver benchmark: steps per second and real-time factor of the FE core (no VIV).
+"""Solver benchmark: steps per second of the FE core, compiled kernel against the numpy one.
 
-    python bench/bench_solver.py [--repeats 5] [--steps 5000]
+    python bench/bench_solver.py [--repeats 7] [--steps 5000] [--quick]
 
 Prints, for the Delta Flume riser (config/riser.yaml) and the field riser
 (config/deepwater_ttr.yaml), both planes, axial and drag at dt = 1 ms, the median steps per
-second over the repeats of the public ``Simulator.step`` for 50..800 elements, the ratio of the
-cost of a step at 800 elements to that at 100, the split of one step's time (its structural
-part ``StepOperator.step`` in pieces: right-hand side, solve, update; the loads by difference),
-a plain reference (one plane, average-acceleration Newmark, a banded factor-and-solve per step)
-on the same 100-element riser, the cost of a varying top tension (A/B, interleaved), and the
-peak memory.
+second of the public ``Simulator.step`` with ``solver.kernel: compiled`` and ``numpy`` for
+50..800 elements (the two timed in alternation, the ratio the median of the per-repeat ratios);
+VIV on at dt = 0.5 ms; a plain reference timed in the same run (one plane, HHT-alpha with a
+banded LU factored once, explicit drag: what a careful numpy user writes) and the model's ratio
+to it; the split of one compiled step (its pieces timed alone in compiled loops); the cost of a
+varying top tension; the time from process start to the first step, first start after install
+(an empty Numba cache) and later starts; the peak memory. The machine is shared: read the
+ratios, timed in the same run, before the absolute figures.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import resource
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg as sla
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a checkout
 from riser_ros.model import Simulator, load_config  # noqa: E402
-from riser_ros.model.banded import bandwidths  # noqa: E402
+from riser_ros.model.banded import BandedLU  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SIZES = (50, 100, 200, 400, 800)
 
 
-def median_rate(fn, steps: int, repeats: int) -> float:
-    """Median of ``repeats`` timings of fn(steps), as steps per second [1/s]."""
-    rates = []
+def timed(fn, steps: int) -> float:
+    """Seconds per step of fn(steps) [s]."""
+    t0 = time.perf_counter()
+    fn(steps)
+    return (time.perf_counter() - t0) / steps
+
+
+def interleaved(fns, steps: int, repeats: int) -> list[list[float]]:
+    """Per repeat, seconds per step of each fn, the fns timed one after the other."""
+    for fn in fns:
+        fn(200)   # warm up
+    out = [[] for _ in fns]
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn(steps)
-        rates.append(steps / (time.perf_counter() - t0))
-    return statistics.median(rates)
+        for fn, o in zip(fns, out):
+            o.append(timed(fn, steps))
+    return out
 
 
-def solver_rate(config: str, n_el: int, dt: float, steps: int, repeats: int) -> float:
-    cfg = load_config(ROOT / "config" / config,
-                      [f"solver.n_elements={n_el}", f"solver.dt={dt}"])
-    sim = Simulator(cfg)
-    sim.step(200)  # warm up
-    return median_rate(sim.step, steps, repeats)
+def make(config: str, overrides, kernel: str, start: str = "static") -> Simulator:
+    cfg = load_config(ROOT / "config" / config, list(overrides) + [f"solver.kernel={kernel}"])
+    return Simulator(cfg, start=start)
 
 
-def split(steps: int, repeats: int) -> dict[str, float]:
-    """Median time per step [us] on the default riser: the public Simulator.step; its
-    structural part StepOperator.step, and that part's pieces (right-hand side, solve, update);
-    the loads (drag predictor, Morison drag, end loads, hooks) as the difference."""
-    sim = Simulator(load_config(ROOT / "config" / "riser.yaml"))
-    sim.step(200)
-    whole = 1e6 / median_rate(sim.step, steps, repeats)
-    op, buf, n = sim.op, sim.buf, sim.op.n   # the operator alone, from here on with stale loads
-
-    def structural(k):
-        for _ in range(k):
-            op.step(buf)
-
-    y = op._rhs
-
-    def rhs(k):
-        for _ in range(k):
-            np.copyto(y, op.f_const)
-            op._matvec(buf[0], y[0])
-            op._matvec(buf[1], y[1])
-
-    saved = y.copy()
-
-    def solve(k):
-        for _ in range(k):
-            y[:] = saved
-            op.lu.solve_inplace(y)
-
-    def copy_only(k):
-        for _ in range(k):
-            y[:] = saved
-
-    w = buf[:, :4 * n].reshape(2, 4, n)
-
-    def update(k):
-        for _ in range(k):
-            buf[:, 3 * n:4 * n] = y
-            np.matmul(op.update_matrix, w, out=op._tmp)
-            w[:, :3] = op._tmp
-
-    us = {name: 1e6 / median_rate(fn, steps, repeats)
-          for name, fn in (("right-hand side", rhs), ("solve", solve), ("update", update),
-                           ("structural step", structural))}
-    us["solve"] -= 1e6 / median_rate(copy_only, steps, repeats)
-    us["loads (difference)"] = whole - us["structural step"]
-    us["whole step"] = whole
-    return us
+def ab(config: str, overrides, steps: int, repeats: int) -> tuple[float, float, float]:
+    """(compiled steps/s, numpy steps/s, median ratio) for one configuration."""
+    c, n = (make(config, overrides, k) for k in ("compiled", "numpy"))
+    tc, tn = interleaved([c.step, n.step], steps, repeats)
+    return (1 / statistics.median(tc), 1 / statistics.median(tn),
+            statistics.median(b / a for a, b in zip(tc, tn)))
 
 
-class PlainNewmark:
-    """Reference: one plane, average-acceleration Newmark in displacement form, explicit drag
-    at v_n, and scipy.linalg.solve_banded (factor and solve) every step."""
+class PlainHHT:
+    """Reference: one plane, HHT-alpha (alpha = -0.05) in acceleration form, explicit drag at
+    v_n, the effective matrix factored once (banded LU, LAPACK dgbtrs per step)."""
 
-    def __init__(self, sim: Simulator) -> None:
+    def __init__(self, sim: Simulator, alpha: float = -0.05) -> None:
         r, dt = sim.riser, sim.dt
-        m = r.mass
-        k = r.stiffness(r.effective_tension())
-        a0, a1 = r.rayleigh(r.effective_tension())
-        c = a0 * m + a1 * k
-        self.dt, self.m, self.c = dt, m.tocsr(), c.tocsr()
-        self.b0, self.b1 = 4 / dt**2, 2 / dt
-        keff = (k + self.b0 * m + self.b1 * c).tocsr()
-        kl, ku = bandwidths(keff)
-        self.l_u = (kl, ku)
-        coo = keff.tocoo()
-        self.ab = np.zeros((kl + ku + 1, keff.shape[0]))
-        self.ab[ku + coo.row - coo.col, coo.col] = coo.data
+        t_e = r.effective_tension()
+        m, k = r.mass.tocsr(), r.stiffness(t_e).tocsr()
+        a0, a1 = r.rayleigh(t_e)
+        c = (a0 * m + a1 * k).tocsr()
+        self.alpha, self.dt = alpha, dt
+        self.beta, self.gamma = 0.25 * (1 - alpha) ** 2, 0.5 - alpha
+        self.m, self.c, self.k = m, c, k
+        s = m + (1 + alpha) * self.gamma * dt * c + (1 + alpha) * self.beta * dt**2 * k
+        self.lu = BandedLU(s.tocsr())
         self.load = r.load.tocsr()
         self.idx = r.u_index
         self.kd = sim.drag_factor
@@ -126,80 +92,181 @@ class PlainNewmark:
         self.u, self.v, self.a = np.zeros(n), np.zeros(n), np.zeros(n)
         self.vn = np.zeros(r.n_nodes)
 
-    def step(self, k: int) -> None:
-        dt, b0, b1 = self.dt, self.b0, self.b1
-        for _ in range(k):
+    def step(self, steps: int) -> None:
+        dt, al, b, g = self.dt, self.alpha, self.beta, self.gamma
+        for _ in range(steps):
             self.vn[1:-1] = self.v[self.idx]
             vr = self.cur - self.vn
             f = self.load @ (self.kd * np.abs(vr) * vr)
-            rhs = (f + self.m @ (b0 * self.u + (4 / dt) * self.v + self.a)
-                   + self.c @ (b1 * self.u + self.v))
-            u_new = sla.solve_banded(self.l_u, self.ab, rhs)
-            a_new = b0 * (u_new - self.u) - (4 / dt) * self.v - self.a
-            self.v = self.v + 0.5 * dt * (self.a + a_new)
-            self.u, self.a = u_new, a_new
+            u_p = self.u + dt * self.v + dt * dt * (0.5 - b) * self.a
+            v_p = self.v + dt * (1 - g) * self.a
+            rhs = (f - self.c @ ((1 + al) * v_p - al * self.v)
+                   - self.k @ ((1 + al) * u_p - al * self.u))
+            a_new = self.lu.solve(rhs)
+            self.u = u_p + b * dt * dt * a_new
+            self.v = v_p + g * dt * a_new
+            self.a = a_new
+
+
+def split(steps: int, n_el: int = 100) -> dict[str, float]:
+    """Time per compiled step [us] on the Delta Flume riser and its pieces, each timed alone in
+    a compiled loop over the simulator's own arrays: the drag predictor, v* at the points, the
+    Morison drag and its DOF loads (one pass over the points); the rest of the right-hand side
+    B [u; v; a]; the banded solve; the update; the remainder (hooks, the call) by difference."""
+    from numba import njit
+    from riser_ros.model.banded_kernel import band3_matvec_add, cholesky_solve_b3
+
+    sim = make("riser.yaml", [f"solver.n_elements={n_el}"], "compiled")
+    whole = statistics.median(interleaved([sim.step], steps, 5)[0]) * 1e6
+    op, n, nt = sim.op, sim.n, sim.riser.n_t
+    bands, _, (kind, fac, inv, kl, ku) = op.kernel_terms()
+    ck = sim._compiled
+    ck._args(0)
+    cols, vals, w = ck._interp
+    ng = sim._quad.size
+
+    @njit
+    def loads(k, buf, a_prev, vs, cols, vals, w, c, kp, ct, fp, y, n, nt, ng):
+        for _ in range(k):
+            for p in range(2):
+                for i in range(nt):
+                    vs[p, i] = (buf[p, 2 * n + i] * 0.5 + a_prev[p, i] * 0.5) * 1e-3 + \
+                        buf[p, n + i]
+            for g in range(ng):
+                for p in range(2):
+                    v = 0.0
+                    for j in range(4):
+                        v += vals[g, j] * vs[p, cols[g, j]]
+                    r0, r1 = c[0, g] - v, c[1, g] - v
+                    f = r0 * math.sqrt(r0 * r0 + r1 * r1) * kp[g] + v * ct[g]
+                    fp[p, g] = f
+                    for j in range(4):
+                        y[p, cols[g, j]] += vals[g, j] * f * w[g]
+
+    @njit
+    def rhs(k, bands, buf, y, n, nt):
+        for _ in range(k):
+            band3_matvec_add(bands, buf[0], y[0], n, n)
+            band3_matvec_add(bands, buf[1], y[1], n, nt)
+
+    @njit
+    def solve(k, fac, inv, y, n, nt):
+        for _ in range(k):
+            cholesky_solve_b3(fac, inv, y[0], y[1], n, nt)
+
+    @njit
+    def update(k, buf, y, n, nt):
+        for _ in range(k):
+            for p in range(2):
+                m = n if p == 0 else nt
+                for i in range(m):
+                    an = y[p, i]
+                    u, v, a = buf[p, i], buf[p, n + i], buf[p, 2 * n + i]
+                    buf[p, i] = u + 1e-3 * v + 1e-7 * a + 1e-7 * an
+                    buf[p, n + i] = v + 1e-4 * a + 1e-4 * an
+                    buf[p, 2 * n + i] = an
+
+    buf = sim.buf.copy()
+    vs = np.zeros((2, nt))
+    y = np.ones((2, n)) * 1e-9
+    fp = op.point_force.copy()
+    pieces = {
+        "predictor + drag + point loads": lambda k: loads(
+            k, buf, sim._a_prev.copy(), vs, cols, vals, w, sim._c_pts, sim._k_pts, sim._ct,
+            fp, np.zeros((2, n)), n, nt, ng),
+        "B [u; v; a]": lambda k: rhs(k, bands, buf, y, n, nt),
+        "banded solve": lambda k: solve(k, fac, inv, y, n, nt),
+        "update": lambda k: update(k, np.zeros_like(buf), y, n, nt),
+    }
+    us = {}
+    for name, fn in pieces.items():
+        fn(10)
+        us[name] = statistics.median(timed(fn, steps) for _ in range(5)) * 1e6
+    us["rest (difference)"] = whole - sum(us.values())
+    us["whole step"] = whole
+    return us
 
 
 def tension_variation_ratio(steps: int, repeats: int) -> tuple[float, float, float]:
-    """Cost of a step with a varying top tension (riser.tension_amplitude 100 N, period 2 s,
-    below the refactor threshold) over one without, Delta Flume riser at 100 elements:
-    (median ratio, us/step without, us/step with), the two timed in alternation on a busy
-    machine. Also the same with riser.axial_tension_feedback as a third ratio."""
-    cfg = load_config(ROOT / "config" / "riser.yaml")
-    sims = [Simulator(cfg),
-            Simulator(cfg.replace(**{"riser.tension_amplitude": 100.0,
-                                     "riser.tension_period": 2.0})),
-            Simulator(cfg.replace(**{"riser.tension_amplitude": 100.0,
-                                     "riser.tension_period": 2.0,
-                                     "riser.axial_tension_feedback": True}))]
-    for sim in sims:
-        sim.step(200)
-    times = [[], [], []]
-    for _ in range(repeats):
-        for sim, out in zip(sims, times):
-            t0 = time.perf_counter()
-            sim.step(steps)
-            out.append((time.perf_counter() - t0) / steps)
+    """Cost of a compiled step with a varying top tension (100 N, 2 s, below the refactor
+    threshold) over one without, and with the axial feedback, Delta Flume at 100 elements:
+    (ratio, us/step without, ratio with feedback), timed in alternation."""
+    tv = ["riser.tension_amplitude=100.0", "riser.tension_period=2.0"]
+    sims = [make("riser.yaml", [], "compiled"), make("riser.yaml", tv, "compiled"),
+            make("riser.yaml", tv + ["riser.axial_tension_feedback=true"], "compiled")]
+    times = interleaved([s.step for s in sims], steps, repeats)
     ratios = [statistics.median(b / a for a, b in zip(times[0], t)) for t in times[1:]]
     return ratios[0], 1e6 * statistics.median(times[0]), ratios[1]
+
+
+START = ("import time, sys; t0 = time.perf_counter(); sys.path.insert(0, {root!r}); "
+         "from riser_ros.model import Simulator, load_config; "
+         "s = Simulator(load_config({cfg!r})); s.step(1); "
+         "print(time.perf_counter() - t0, s.compile_seconds)")
+
+
+def start_times(cache_dir: str) -> tuple[float, float, float, float]:
+    """(first start [s], its kernel share [s], later start [s], its kernel share [s]): a fresh
+    process from import to the first step done, with an empty Numba cache, then again."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    code = START.format(root=str(ROOT), cfg=str(ROOT / "config" / "riser.yaml"))
+    out = []
+    for _ in range(2):
+        res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, check=True)
+        out.extend(float(v) for v in res.stdout.split())
+    return out[0], out[1], out[2], out[3]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--steps", type=int, default=5000)
+    ap.add_argument("--quick", action="store_true", help="100 and 800 elements only")
     args = ap.parse_args()
-    dt = 1e-3
-    print(f"riser_ros solver benchmark: dt = {dt * 1e3:g} ms, both planes + axial + drag, no VIV; "
-          f"median of {args.repeats} x {args.steps} steps")
+    st, rp = args.steps, args.repeats
+    sizes = (100, 800) if args.quick else SIZES
+    print(f"riser_ros solver benchmark: dt = 1 ms, both planes + axial + drag, no VIV; median "
+          f"of {rp} x {st} steps; compiled and numpy kernels timed in alternation")
     rates = {}
     for config, label in (("riser.yaml", "Delta Flume riser"),
                           ("deepwater_ttr.yaml", "field riser (1500 m)")):
         print(f"\n{label}:")
-        print(f"  {'elements':>8}  {'steps/s':>10}  {'real-time factor':>16}  {'us/step':>8}")
-        for n_el in SIZES:
-            rate = solver_rate(config, n_el, dt, args.steps, args.repeats)
-            rates[(config, n_el)] = rate
-            print(f"  {n_el:>8}  {rate:10.0f}  {rate * dt:16.1f}  {1e6 / rate:8.1f}")
+        print(f"  {'elements':>8}  {'compiled/s':>10}  {'us/step':>7}  {'numpy/s':>8}  "
+              f"{'compiled/numpy':>14}")
+        for n_el in sizes:
+            c, n, ratio = ab(config, [f"solver.n_elements={n_el}", "solver.dt=0.001"],
+                             max(st // max(n_el // 100, 1), 500), rp)
+            rates[(config, n_el)] = c
+            print(f"  {n_el:>8}  {c:10.0f}  {1e6 / c:7.1f}  {n:8.0f}  {ratio:14.2f}")
         print(f"  cost of a step at 800 elements / at 100: "
               f"{rates[(config, 100)] / rates[(config, 800)]:.2f}")
-    print("\nsplit of one step (Delta Flume, 100 elements) [us]:")
-    for name, us in split(args.steps, args.repeats).items():
-        print(f"  {name:>18}: {us:6.2f}")
-    sim = Simulator(load_config(ROOT / "config" / "riser.yaml", [f"solver.dt={dt}"]))
-    ref = PlainNewmark(sim)
-    ref.step(200)
-    ref_rate = median_rate(ref.step, args.steps, args.repeats)
-    ours = rates[("riser.yaml", 100)]
-    print(f"\nplain reference (one plane, Newmark, solve_banded per step, 100 elements): "
-          f"{ref_rate:.0f} steps/s")
-    print(f"riser_ros (two planes + axial + drag, 100 elements): {ours:.0f} steps/s "
-          f"= {ours / ref_rate:.2f} x the reference")
-    ratio, plain_us, feedback = tension_variation_ratio(args.steps, max(args.repeats, 9))
-    print(f"\nvarying top tension (100 N at 2 s, explicit correction, no refactor): "
-          f"{ratio:.3f} x the cost of a step without ({plain_us:.1f} us); with the axial "
-          f"feedback {feedback:.3f} x")
+    c, n, ratio = ab("riser.yaml", ["viv.enabled=true", "solver.dt=0.0005"], st, rp)
+    print(f"\nVIV on, Delta Flume, 100 elements, dt = 0.5 ms: compiled {c:.0f} steps/s, numpy "
+          f"{n:.0f} steps/s, compiled/numpy {ratio:.2f}")
+
+    sim = make("riser.yaml", [], "compiled")
+    ref = PlainHHT(sim)
+    tc, tr = interleaved([sim.step, ref.step], st, rp)
+    ratio = statistics.median(b / a for a, b in zip(tc, tr))
+    print(f"\nplain reference (one plane, HHT, banded LU factored once, explicit drag, 100 "
+          f"elements): {1 / statistics.median(tr):.0f} steps/s")
+    print(f"riser_ros compiled (two planes + axial + drag): {1 / statistics.median(tc):.0f} "
+          f"steps/s = {ratio:.2f} x the reference (median of per-repeat ratios)")
+
+    for n_el in (100, 800):
+        print(f"\nsplit of one compiled step (Delta Flume, {n_el} elements) [us]:")
+        for name, us in split(max(st * 100 // n_el, 500), n_el).items():
+            print(f"  {name:>30}: {us:6.2f}")
+    ratio, plain_us, feedback = tension_variation_ratio(st, max(rp, 9))
+    print(f"\nvarying top tension (100 N at 2 s, no refactor), compiled: {ratio:.3f} x the "
+          f"cost of a step without ({plain_us:.1f} us); with the axial feedback {feedback:.3f} x")
+    with tempfile.TemporaryDirectory() as cache:
+        first, first_k, later, later_k = start_times(cache)
+    print(f"\nstart to the first step (fresh process, import included): first start after "
+          f"install {first:.2f} s (kernel compile {first_k:.2f} s); later starts {later:.2f} s "
+          f"(kernel from the cache {later_k:.2f} s)")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(f"\npeak memory (max RSS of this process): {peak:.1f} MiB")
 

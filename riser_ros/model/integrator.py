@@ -54,6 +54,16 @@ def csr_matvec_add(a: sp.csr_matrix):
     return matvec
 
 
+def csr_triple(a: sp.spmatrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(indptr, indices, data) of a CSR matrix with sorted indices: indptr int64, indices
+    uint32 (unsigned, so that compiled code indexes without a negative-index check)."""
+    a = sp.csr_matrix(a, copy=True)
+    a.sum_duplicates()
+    a.sort_indices()
+    return (a.indptr.astype(np.int64), a.indices.astype(np.uint32),
+            np.ascontiguousarray(a.data, dtype=float))
+
+
 @dataclass(frozen=True)
 class AlphaParameters:
     """Generalized-alpha parameters for a spectral radius rho_inf in [0, 1] [-]."""
@@ -95,6 +105,10 @@ class StepOperator:
         blocks = [-k, -(c + (1 - af) * dt * k),
                   -((1 - af) * dt * (1 - g) * c + (1 - af) * dt**2 * (0.5 - b) * k + am * m),
                   sp.csr_matrix((n, n)), p]
+        self._blocks = blocks[:3]        # for the compiled kernel (kernel_terms)
+        self._s = s
+        self._point_load = point_load
+        self._kernel_terms = None
         self.big = sp.csr_matrix(sp.hstack(blocks, format="csr"))
         self.big.sum_duplicates()
         self.big.eliminate_zeros()
@@ -117,6 +131,22 @@ class StepOperator:
                                        [0.0, 0.0, 0.0, 1.0]])
         #: v* = v_n + predict * a_{n-am} estimates v_{n+1-af} to second order [s]
         self.predict = (1 - af) * dt
+
+    def kernel_terms(self) -> tuple:
+        """The operator for the compiled step (:mod:`.step_kernel`), made once: the blocks of
+        B for u, v, a by diagonals (3, 2 b + 1, n), P as a CSR triple (:func:`csr_triple`), the
+        factors of S (:func:`.banded_kernel.factor`). (The point loads are applied from the
+        current's quadrature, see compiled_step.point_stencil.)"""
+        if self._kernel_terms is None:
+            from .banded_kernel import band_diagonals, factor
+            from .banded import bandwidths
+            b = max(max(bandwidths(blk)) for blk in self._blocks)
+            bands = band_diagonals(self._blocks, b)
+            n_f = self.big.shape[1] - 4 * self.n
+            p = self.big[:, 4 * self.n:] if n_f else sp.csr_matrix((self.n, 1))
+            kind, fac, piv, kl, ku = factor(self._s)
+            self._kernel_terms = (bands, csr_triple(p), (kind, fac, piv, kl, ku))
+        return self._kernel_terms
 
     def step(self, buf: np.ndarray) -> None:
         """Advance the plane-major buf (2, 4 n + n_f) = [u | v | a | a_new | f] per plane, the

@@ -10,11 +10,14 @@ returns to the static state.
 
 The step is :meth:`Simulator.step`, the one loop of the model: drag predictor, Morison drag,
 end loads, the load hooks (:mod:`~riser_ros.model.load_hook`; VIV is one), the inertia of an
-accelerating current, the generalized-alpha solve.
+accelerating current, the generalized-alpha solve. It has two kernels (``solver.kernel``): the
+numpy loop here, the reference, and the compiled one (:mod:`.compiled_step`, Numba), which does
+the same steps many per call; a hook without a compiled piece makes the step use numpy.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
@@ -25,7 +28,7 @@ from .banded import BandedLU
 from .config import Config
 from .dynamic_system import (DRAG_REFRESH, FLOW_REBUILD, assemble_system, check_tension_and_flow,
                              flow_change_force)
-from .effective_tension import TensionError
+from .effective_tension import TensionError, check_top_tension_limit
 from .current_field import CurrentField, CurrentQuadrature, union_breaks
 from .inputs import InputError, Ramp, finite_number
 from .integrator import AlphaParameters, StepOperator, csr_matvec_add
@@ -36,6 +39,8 @@ from .statics import StaticState, solve_static
 from .tension_variation import TensionVariation, configured as tension_configured
 from .top_motion import TopMotion, configured as top_motion_configured
 from .viv_coupling import VivCoupling
+
+LOG = logging.getLogger(__name__)
 
 
 class NonFiniteStateError(ArithmeticError):
@@ -102,6 +107,18 @@ class Simulator:
             self._top = TopMotion(self)
             self.add_hook(self._top)
         self.reset(start)
+        self._compiled = None
+        self._fallback_noted = False
+        #: time to compile (or load from Numba's cache) the step kernel [s]
+        self.compile_seconds = 0.0
+        if config.solver.kernel == "compiled":
+            try:
+                from .compiled_step import CompiledStep   # imports Numba
+            except ImportError as exc:   # numba missing: the reference kernel still runs
+                LOG.warning("solver.kernel compiled needs numba (%s): stepping with numpy", exc)
+            else:
+                self._compiled = CompiledStep(self)
+                self.compile_seconds = self._compiled.compile()
 
     # -- construction ----------------------------------------------------------------------
     @property
@@ -408,6 +425,8 @@ class Simulator:
     def check_top_tension(self, top_tension: float) -> float:
         """Validate a wall top tension [N] as :meth:`set_top_tension` would; returns it."""
         t = finite_number(top_tension, "top tension")
+        check_top_tension_limit(self.config.riser.top_tension_limit(), t,
+                                self.config.riser.tension_amplitude)
         check_tension_and_flow(self.riser, t - self.config.riser.tension_amplitude,
                                self._flow_rate, self._flow_accel)
         return t
@@ -462,6 +481,7 @@ class Simulator:
         if a >= top:
             raise TensionError(f"riser.tension_amplitude {a:.6g} N must be below the top "
                                f"tension {top:.6g} N")
+        check_top_tension_limit(self.config.riser.top_tension_limit(), top, a)
         check_tension_and_flow(self.riser, top - a, self._flow_rate, self._flow_accel)
         return a
 
@@ -589,10 +609,38 @@ class Simulator:
         if before is not None:
             self._add_acceleration_jump(before)
 
+    @property
+    def kernel(self) -> str:
+        """The kernel the next step runs on: "compiled" (solver.kernel compiled and every hook
+        has a compiled piece) or "numpy"."""
+        if self._compiled is None:
+            return "numpy"
+        from .compiled_step import unsupported_hooks
+        return "numpy" if unsupported_hooks(self) else "compiled"
+
     def step(self, n: int = 1) -> None:
-        """Advance by ``n`` steps of dt [s] (the order of a step: :mod:`.load_hook`). Raises
-        :class:`NonFiniteStateError` if the state is no longer finite (the caller should
-        :meth:`reset`)."""
+        """Advance by ``n`` steps of dt [s] (the order of a step: :mod:`.load_hook`) with the
+        configured kernel (``solver.kernel``). Raises :class:`NonFiniteStateError` if the
+        state is no longer finite (the caller should :meth:`reset`)."""
+        if self._compiled is not None:
+            from .compiled_step import unsupported_hooks
+            other = unsupported_hooks(self)
+            if not other:
+                self._compiled.step(n)
+                self._check_finite()
+                return
+            if not self._fallback_noted:
+                self._fallback_noted = True
+                LOG.info("hooks without a compiled piece (%s): stepping with the numpy kernel",
+                         ", ".join(other))
+        self._step_numpy(n)
+
+    def _check_finite(self) -> None:
+        if not math.isfinite(float(self.buf[:, :3 * self.n].sum())):
+            raise NonFiniteStateError(f"the riser state became non-finite at t = {self.time:.6g} s")
+
+    def _step_numpy(self, n: int) -> None:
+        """The numpy step, the reference implementation of the compiled one."""
         mul, add, sub, hyp, copyto = np.multiply, np.add, np.subtract, np.hypot, np.copyto
         vs, vs_flat, vr_t, a_prev = self._vs, self._vs_flat, self._vr_t, self._a_prev
         a_t, v_t, f, buf = self._a_t, self._v_t, self._f, self.buf
@@ -642,8 +690,7 @@ class Simulator:
             self.step_count += 1
             for fn in after:
                 fn(self)
-        if not math.isfinite(float(buf[:, :3 * self.n].sum())):
-            raise NonFiniteStateError(f"the riser state became non-finite at t = {self.time:.6g} s")
+        self._check_finite()
 
     def advance(self, duration: float) -> int:
         """Advance by ``duration`` [s] in whole steps (rounded down); returns the step count."""
