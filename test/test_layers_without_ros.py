@@ -1,6 +1,7 @@
 """The layers under ``riser_ros/ros/`` import no ROS: every module of riser_ros.model,
-riser_ros.recording and riser_ros.analysis, and riser_ros.cli, imports in a fresh interpreter
-whose import system refuses every ROS package (and mcap_ros2, an optional decoder)."""
+riser_ros.recording, riser_ros.analysis and riser_ros.sweep, and riser_ros.cli, imports in a
+fresh interpreter whose import system refuses every ROS package (and mcap_ros2, an optional
+decoder)."""
 
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ class Refuse:
 sys.meta_path.insert(0, Refuse())
 import riser_ros
 names = ["riser_ros.cli"]
-for pkg in ("model", "recording", "analysis"):
+for pkg in ("model", "recording", "analysis", "sweep"):
     mod = importlib.import_module(f"riser_ros.{pkg}")
     names.append(mod.__name__)
     names += [m.name for m in pkgutil.iter_modules(mod.__path__, mod.__name__ + ".")]
