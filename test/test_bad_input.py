@@ -173,3 +173,64 @@ def test_a_scenario_current_has_the_same_speed_limit(speed, refused) -> None:
     with pytest.raises(CurrentError, match=r"current\[0\] speed .* outside \[0, 10\] m/s") as err:
         scenario_from_dict(data)
     assert reason_of(err.value) == "absurd_current"
+
+
+def test_an_unknown_key_names_the_nearest_known_key(delta_flume) -> None:
+    with pytest.raises(ConfigError, match=r"riser\.lenght: unknown configuration key "
+                                          r"\(did you mean riser\.length\?\)"):
+        delta_flume.replace(**{"riser.lenght": 13.0})
+    with pytest.raises(ConfigError) as err:
+        delta_flume.replace(**{"riser.zzzzzz": 13.0})
+    assert "did you mean" not in str(err.value)
+
+
+@pytest.mark.parametrize("key, value, match", [
+    # 1e300 N overflowed the solver before there was a limit
+    ("riser.top_tension", 1e8, r"riser\.top_tension: .* beyond the limit 8875 N"),
+    # the yield load of the Delta Flume wall: 355 MPa x EA / E = 355e6 x 2.5e-5 m^2
+    ("riser.top_tension", 8876.0, r"beyond the limit 8875 N"),
+    ("node.publish_rate", 1e-9, r"node\.publish_rate: must be in \(0\.5, 1000\]"),
+    ("node.diagnostics_rate", 1e-9, r"node\.diagnostics_rate: must be in \(0\.05, 100\]"),
+])
+def test_physical_and_pacing_limits_are_refused_by_name(delta_flume, key, value, match) -> None:
+    with pytest.raises(ConfigError, match=match):
+        delta_flume.replace(**{key: value})
+    # a configured max_top_tension replaces the yield load
+    assert delta_flume.replace(**{"riser.max_top_tension": 2000.0,
+                                  "riser.top_tension": 2000.0}).riser.top_tension == 2000.0
+
+
+@pytest.mark.parametrize("top, action", [
+    (1000.0, lambda s: s.set_top_tension(1e300)),
+    (1000.0, lambda s: s.set_top_tension(8876.0)),
+    (5000.0, lambda s: s.set_tension_variation(3900.0, 10.0)),   # 5000 + 3900 N > 8875 N
+], ids=["1e300", "just-beyond", "variation-peak"])
+def test_a_top_tension_beyond_the_yield_load_is_rejected_as_absurd(delta_flume, top, action):
+    sim = Simulator(delta_flume.replace(**{"solver.n_elements": 10, "riser.top_tension": top}))
+    with pytest.raises(ValueError) as err:
+        action(sim)
+    assert reason_of(err.value) == "absurd_tension"
+    assert sim.top_tension == top and sim.config.riser.tension_amplitude == 0.0
+
+
+def test_a_finite_but_absurd_state_is_named():
+    """Beyond the riser's length, or beyond yield on either side of the wall (the Delta Flume
+    wall: A_s = 2.5e-5 m^2, I = 2.988e-10 m^4, D_s = 28 mm by default)."""
+    from riser_ros.model import Config
+    from riser_ros.model.effective_tension import LineProperties
+    from riser_ros.model.plausibility import implausibility
+    p = LineProperties.from_config(Config())
+    n = 5
+    zeros2, wall = np.zeros((n, 2)), np.full(n, 1000.0)
+    disp = np.zeros((n, 3))
+    assert implausibility(p, disp, wall, zeros2) is None
+    disp[2, 0] = 13.2
+    assert "displacement of 13.2 m, larger than the riser's length 13.12 m" in (
+        implausibility(p, disp, wall, zeros2))
+    m = np.zeros((n, 2))
+    m_yield = (355e6 - 1000.0 / 2.5e-5) * 2.988e-10 / (0.5 * 0.028)   # [N m]
+    m[1, 1] = 0.999 * m_yield
+    assert implausibility(p, np.zeros((n, 3)), wall, m) is None
+    m[1, 1] = 1.001 * m_yield
+    assert "beyond the yield stress" in implausibility(p, np.zeros((n, 3)), wall, m)
+    assert "beyond the yield stress" in implausibility(p, np.zeros((n, 3)), -wall * 1e4, zeros2)

@@ -207,6 +207,21 @@ def test_sections_beside_node_sections_are_refused(tmp_path: Path) -> None:
 
 
 # -- the declarations -------------------------------------------------------------------------
+def _beyond_tension_limit(name: str, value: float) -> bool:
+    """Whether the default riser with ``name`` set to ``value`` has its top tension plus
+    variation beyond max_top_tension, or (when that is negative) the yield load sigma_y EA / E."""
+    r = {f: getattr(Config().riser, f) for f in ("top_tension", "tension_amplitude",
+                                                 "max_top_tension", "yield_stress",
+                                                 "axial_stiffness", "youngs_modulus")}
+    section, _, key = name.partition(".")
+    if section != "riser" or key not in r:
+        return False
+    r[key] = value
+    limit = (r["max_top_tension"] if r["max_top_tension"] >= 0
+             else r["yield_stress"] * r["axial_stiffness"] / r["youngs_modulus"])
+    return r["top_tension"] + r["tension_amplitude"] > limit
+
+
 def test_every_key_is_declared_once_with_unit_meaning_and_range() -> None:
     """Every Config key has a declaration; every number has an interval whose ends the core
     accepts (closed) or refuses (open), and refuses the next float beyond either end."""
@@ -237,6 +252,8 @@ def test_every_key_is_declared_once_with_unit_meaning_and_range() -> None:
                     continue                     # also within top.max_offset (0.1 L)
                 if name == "riser.tension_amplitude" and v >= 1000.0:
                     continue                     # also below riser.top_tension
+                if _beyond_tension_limit(name, v):
+                    continue                     # also within riser's top-tension limit
                 Config().replace(**{name: v})
             for v in refused:
                 with pytest.raises(ConfigError, match=re.escape(f"{name}: must be in {iv}")):

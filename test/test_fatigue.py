@@ -101,7 +101,7 @@ def test_hot_spot_stress_of_tension_and_bending():
     tension = np.array([[1e5, 2e5, 0.0]])  # (n_t = 1, n_nodes = 3)
     moments = np.array([[[0.0, 0.0], [1e4, 0.0], [1e4, 1e4]]])
     f = 1.5 * (0.032 / 0.025) ** 0.25  # SCF (t / t_ref)^k
-    spots = HotSpots(area, inertia, d, n_points=8, factor=f, thickness=0.032)
+    spots = HotSpots(area, inertia, d, n_points=8, factor=f, thickness=0.032)  # no rounding
     s = spots.stress(tension, moments)
     assert s.shape == (1, 3, 8)
     assert s[0, 0] == pytest.approx(np.full(8, f * 1e5 / area), rel=1e-12)

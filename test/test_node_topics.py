@@ -234,6 +234,7 @@ BAD_INPUTS = [
     ("top_tension", Float64(data=math.nan), "non_finite"),
     ("top_tension", Float64(data=100.0), "tension"),     # w_s L = 158 N: T_e < 0 at the bottom
     ("top_tension", Float64(data=-5.0), "tension"),
+    ("top_tension", Float64(data=1e300), "absurd_tension"),  # beyond the yield load 8875 N
 ]
 
 
@@ -283,7 +284,7 @@ def test_bad_inputs_are_rejected_and_counted(rig):
                     break
         assert counted, f"{topic} {reason}: not counted"
         for other in ("non_finite", "wrong_size", "absurd_current", "divergence", "tension",
-                      "invalid"):
+                      "absurd_tension", "invalid"):
             if other != reason:
                 assert now[f"rejected {other}"] == before[f"rejected {other}"], (topic, reason)
         saw_warn |= any(m.status[0].level == DiagnosticStatus.WARN

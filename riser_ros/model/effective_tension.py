@@ -19,6 +19,22 @@ class TensionError(ValueError):
     """The effective tension is not positive somewhere along the riser."""
 
 
+class TopTensionLimitError(TensionError):
+    """A top tension beyond the wall's limit (riser.max_top_tension or its yield load)."""
+
+    reason = "absurd_tension"
+
+
+def check_top_tension_limit(limit: float, top_tension: float, amplitude: float = 0.0) -> None:
+    """Raise :class:`TopTensionLimitError` if the top tension [N] plus its variation's
+    amplitude [N] exceeds ``limit`` [N] (``RiserConfig.top_tension_limit()``)."""
+    if top_tension + amplitude > limit:
+        raise TopTensionLimitError(
+            f"top tension {top_tension:.6g} N (+ {amplitude:.6g} N variation) beyond the limit "
+            f"{limit:.6g} N (riser.max_top_tension, or the yield load riser.yield_stress x "
+            "EA/E)")
+
+
 @dataclass(frozen=True)
 class LineProperties:
     """Per-unit-length properties derived from a config [SI].
@@ -29,13 +45,14 @@ class LineProperties:
     submerged_weight w_s = (m_s + m_i - rho_w A_o) g [N/m];
     wall_area EA/E [m^2], second_moment EI/E [m^4]; structural_diameter D_s, the outer
     diameter of the structural wall for the stresses [m] (riser.structural_outer_diameter, or
-    D_o when that is negative).
+    D_o when that is negative); yield_stress of the wall [Pa].
     """
 
     length: float
     outer_diameter: float
     inner_diameter: float
     structural_diameter: float
+    yield_stress: float
     outer_area: float
     inner_area: float
     structural_mass: float
@@ -70,6 +87,7 @@ class LineProperties:
             length=r.length, outer_diameter=r.outer_diameter, inner_diameter=r.inner_diameter,
             structural_diameter=(r.outer_diameter if r.structural_outer_diameter < 0
                                  else r.structural_outer_diameter),
+            yield_stress=r.yield_stress,
             outer_area=a_o, inner_area=a_i, structural_mass=m_s, contents_mass=m_i,
             added_mass=m_a, transverse_mass=m_s + m_i + m_a, axial_mass=m_s + m_i,
             submerged_weight=(m_s + m_i - f.water_density * a_o) * f.gravity,

@@ -13,9 +13,10 @@ from .riser import DivergenceError
 
 #: Rejection reasons: NaN/inf; wrong size or layout; current speed beyond the largest accepted;
 #: internal flow at or beyond divergence; effective tension not positive somewhere; a top
-#: (vessel) offset beyond top.max_offset; any other input the core refuses.
+#: (vessel) offset beyond top.max_offset; a top tension beyond the wall's limit; any other
+#: input the core refuses.
 REASONS = ("non_finite", "wrong_size", "absurd_current", "divergence", "tension",
-           "absurd_offset", "invalid")
+           "absurd_offset", "absurd_tension", "invalid")
 
 
 def reason_of(exc: BaseException) -> str:

@@ -5,7 +5,8 @@ over wall time elapsed), the wall time per solver step [us] (mean, p50, p99, max
 ticks, each tick's time divided by its steps), overrun steps, input ages, rejected inputs by
 reason, solver resets and the recording state; with live fatigue, the worst node's damage rate
 and predicted life. Level ERROR when the solver had to reset in the period, WARN on overruns or
-rejections in the period or a predicted fatigue life below ``fatigue.warn_life_years``, else OK.
+rejections in the period, an achieved real-time factor below 0.9 x the target, or a predicted
+fatigue life below ``fatigue.warn_life_years``, else OK.
 """
 
 from __future__ import annotations
@@ -74,6 +75,7 @@ class Period:
     sim0: float = 0.0
     dropped0: int = 0
     resets0: int = 0
+    first: bool = True   # the period from start-up (discovery, the first ticks): not paced
 
 
 def level_of(resets: int, overruns: int, rejections: int) -> bytes:
@@ -83,6 +85,23 @@ def level_of(resets: int, overruns: int, rejections: int) -> bytes:
     if overruns or rejections:
         return DiagnosticStatus.WARN
     return DiagnosticStatus.OK
+
+
+#: /diagnostics goes WARN when the achieved real-time factor of a period is below this share of
+#: the target (realtime_factor > 0).
+PACE_TOLERANCE = 0.9
+
+
+def check_pace(level: bytes, text: str, achieved: float, target: float) -> tuple[bytes, str]:
+    """WARN (unless already ERROR) when the achieved real-time factor [-] of the period is below
+    PACE_TOLERANCE x the target [-] (none for target 0, as fast as possible)."""
+    if target <= 0.0 or achieved >= PACE_TOLERANCE * target:
+        return level, text
+    slow = (f"real-time factor {achieved:.3g} below {PACE_TOLERANCE:g} x the target "
+            f"{target:g}")
+    if level != DiagnosticStatus.ERROR:
+        level = DiagnosticStatus.WARN
+    return level, slow if text == "ok" else f"{text}; {slow}"
 
 
 def add_fatigue(values: dict, level: bytes, text: str, state, elevation: np.ndarray,

@@ -15,12 +15,15 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..model.config import Config
+from ..model.config import Config, unknown_key
 from ..model.hydrodynamics import configured_current
 from .parameters import (CURRENT_KEYS, MarkerConfig, config_from_values, declarations,
                          marker_from_values, plain_value)
 
 USE_SIM_TIME = "use_sim_time"
+#: Parameters rclpy declares or reads itself (not riser_ros keys, but never typos).
+ROS_PARAMETERS = frozenset({USE_SIM_TIME, "start_type_description_service"})
+ROS_PREFIXES = ("qos_overrides.",)
 
 
 class ParameterBridge:
@@ -36,8 +39,10 @@ class ParameterBridge:
     # -- declaration ----------------------------------------------------------------------------
     def declare(self) -> Config:
         """Declare every parameter (overrides from --params-file / -p apply) and return the
-        validated Config; the core's ConfigError if a value is out of range."""
+        validated Config; the core's ConfigError if a value is out of range or an override
+        names no parameter (a typo would otherwise leave the default silently)."""
         node = self._node
+        self._refuse_unknown_overrides()
         for d in declarations():
             if d.descriptor.dynamic_typing:
                 p = node.declare_parameter(d.name, None, d.descriptor)
@@ -57,6 +62,18 @@ class ParameterBridge:
         self._cfg = config_from_values(self._values)
         self._marker = marker_from_values(self._values)
         return self._cfg
+
+    def _refuse_unknown_overrides(self) -> None:
+        """ConfigError naming the first override (params file, -p) that is neither a riser_ros
+        key nor one of the parameters rclpy itself declares, with the nearest known key."""
+        node = self._node
+        with node.handle:
+            overrides = node.handle.get_parameters(Parameter)
+        declared = [d.name for d in declarations()]
+        known = set(declared) | ROS_PARAMETERS
+        for name in sorted(overrides):
+            if name not in known and not name.startswith(ROS_PREFIXES):
+                raise unknown_key(name, declared)
 
     def watch(self) -> None:
         """Register the validate (on-set) and apply (post-set) callbacks."""
