@@ -5,7 +5,8 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 ROS_PKGS := ros-jazzy-rclpy[fastrtps] ros-jazzy-common-interfaces
-TEST_PKGS := pytest
+# colcon and ament_package: `make test` also takes the colcon route (.ci/colcon_route.sh)
+TEST_PKGS := pytest colcon-common-extensions colcon-ros ros-jazzy-ament-package
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 # keep DDS discovery on this machine
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
@@ -27,6 +28,7 @@ install: $(STAMP)
 # The whole suite: physics, CLI, node over real DDS, recordings.
 test: $(STAMP)
 	rm -rf build && $(PY) -m pip install --quiet --no-deps --force-reinstall . && $(PY) -m riser_ros.ros_executables $(VENV)
+	bash .ci/colcon_route.sh $(VENV)
 	$(PY) -m pytest test -q -p no:cacheprovider
 
 # The default case: riser_node and riser_scenario on config/riser.yaml with a live status

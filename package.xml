@@ -30,6 +30,10 @@
        lacks python3-mcap, `pip install mcap mcap-ros2-support` provides them -->
   <exec_depend>python3-mcap</exec_depend>
   <!-- rainflow (ASTM E1049-85 cycle counting, for fatigue) comes from PyPI: `pip install rainflow` -->
+  <!-- numba (the compiled step kernel, solver.kernel: compiled) comes from PyPI: `pip install numba`
+       (rosdep key python3-numba where the distro has it) -->
+  <!-- dask[distributed] (the `riser sweep` engine) and pyarrow (its Parquet table) come from PyPI:
+       `pip install "dask[distributed]" pyarrow`; only `riser sweep` needs them -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -20,7 +20,14 @@ setup(
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools", "numpy", "scipy", "PyYAML", "mcap", "mcap-ros2-support",
-                      "zstandard", "matplotlib", "rainflow"],
+                      "zstandard", "matplotlib", "rainflow",
+                      # the compiled step kernel (solver.kernel: compiled)
+                      "numba",
+                      # riser sweep: the Dask engine, and Parquet for its results table
+                      "dask[distributed]", "pyarrow"],
+    # colcon runs `colcon test` with pytest only when pytest is a declared test dependency
+    # (otherwise it falls back to unittest and finds no test); package.xml has the test_depend
+    extras_require={"test": ["pytest"]},
     zip_safe=True,
     maintainer="riser_ros developers",
     maintainer_email="maintainers@users.noreply.riserros.example",
@@ -30,8 +37,9 @@ setup(
     entry_points={
         "console_scripts": [
             "riser = riser_ros.cli:main",
-            "riser_node = riser_ros.ros.node:main",
-            "riser_scenario = riser_ros.ros.scenario:main",
+            # through riser_ros.ros.startup: Ctrl-C while Python imports ends them quietly
+            "riser_node = riser_ros.ros.startup:riser_node",
+            "riser_scenario = riser_ros.ros.startup:riser_scenario",
         ],
     },
 )

@@ -13,6 +13,7 @@ riser_node:
       bending_stiffness: 2.84969e+07  # [N m^2]
       axial_stiffness: 3.59101e+09  # [N]
       youngs_modulus: 2.07e+11      # [Pa]
+      yield_stress: 4.48e+08        # [Pa] API 5L X65 (the limit of plausible stress and top tension)
       mass_per_length: 136.18       # [kg/m] steel only ...
       mass_includes_contents: false # ... the oil is added from fluid.contents_density
       top_tension: 2.9113e+06       # [N] wall tension at the top

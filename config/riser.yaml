@@ -49,6 +49,7 @@ riser_node:
       n_elements: 100               # [-]
       dt: 0.001                     # [s] fixed step
       rho_inf: 0.8                  # [-] generalized-alpha spectral radius (1 = Newmark average acc.)
+      kernel: compiled              # step kernel: compiled (Numba) or numpy (the reference)
     node:
       publish_rate: 50.0            # [Hz]
       realtime_factor: 1.0          # [-] 1 = wall clock, k = k times faster, 0 = as fast as possible
@@ -65,6 +66,7 @@ riser_node:
       enabled: true                 # live: the fatigue topic, its /diagnostics and recording
       publish_rate: 1.0             # [Hz] per simulated second
       rate_window: 600.0            # [s] the live damage rate's window
+      stress_resolution: 1000.0     # [Pa] stresses rounded to this before counting
       circumferential_points: 8     # [-] hot spots round the wall
       sn_curve: F1                  # DNV-RP-C203 (2016) class, B1 .. W3
       environment: seawater_cp      # air, seawater_cp or free_corrosion

@@ -6,8 +6,11 @@
               [--vessel-offset X,Y[@T]] [--json]
     riser analyze RECORDING [--out DIR] [--csv TOPIC] [--compare OTHER] [--json]
     riser replay RECORDING [--publish [--rate K]] [--json]
+    riser repair RECORDING [--out DIR | --in-place] [--json]
     riser fatigue RECORDING [--sn-curve F1] [--environment seawater_cp] [--scf 1] [--dff 1]
               [--json]
+    riser sweep SWEEP.yaml [--scheduler tcp://HOST:8786] [--workers N] [--out DIR] [--record]
+              [--resume] [--json]
 """
 
 from __future__ import annotations
@@ -170,11 +173,13 @@ def cmd_sim(args: argparse.Namespace) -> int:
     try:
         result: RunResult = run_simulation(cfg, args.duration, events,
                                            sample_rate=args.sample_rate, progress=progress,
-                                           on_sample=on_sample, on_event=on_event)
+                                           on_sample=on_sample, on_event=on_event,
+                                           live_fatigue=rec is not None and cfg.fatigue.enabled)
     finally:
         status = rec.close() if rec is not None else None
     summary = summarise(cfg, result)
-    summary["recording"] = None if rec is None else str(rec.path)
+    summary["recording"] = None if rec is None else str(
+        rec.path if len(rec.paths) == 1 else rec.directory)   # a split run: its directory
     if status is not None and (status.error or status.dropped):
         summary["recording_error"] = status.error
         summary["recording_dropped"] = status.dropped
@@ -225,6 +230,13 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_repair(args: argparse.Namespace) -> int:
+    from .recording.repair import repair_recording
+    result = repair_recording(args.recording, out=args.out, in_place=args.in_place)
+    _emit(args, result.as_dict(), result.summary_line())
+    return 0
+
+
 def cmd_fatigue(args: argparse.Namespace) -> int:
     from .analysis.dataset import load_dataset
     from .analysis.fatigue import fatigue_of
@@ -243,6 +255,19 @@ def cmd_fatigue(args: argparse.Namespace) -> int:
                          "more after the transient)")
     data = json_ready({"recording": ds.source, **result.as_dict()})
     _emit(args, data, f"riser fatigue ({ds.source}):\n" + format_fatigue(data))
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import format_report, load_sweep, sweep_and_report
+    sweep = load_sweep(args.sweep)           # every check before anything runs
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    out = args.out or Path("sweeps") / args.sweep.stem
+    summary = sweep_and_report(sweep, out, workers=args.workers, scheduler=args.scheduler,
+                               record=args.record, resume=args.resume,
+                               progress=not args.quiet, plots=not args.no_plots)
+    _emit(args, summary, format_report(summary))
     return 0
 
 
@@ -312,6 +337,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=float, default=1.0, help="playback speed factor [-]")
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     p.set_defaults(func=cmd_replay)
+    p = sub.add_parser("repair", help="rewrite a cut-off or damaged recording as a complete "
+                                      "one with its metadata.yaml (as ros2 bag reindex)")
+    p.add_argument("recording", help="a .mcap file or its run directory")
+    p.add_argument("--out", help="the new run directory (default <run>_repaired beside it)")
+    p.add_argument("--in-place", action="store_true",
+                   help="replace the files, keeping each original as <file>.bak")
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+    p.set_defaults(func=cmd_repair)
     p = sub.add_parser("fatigue", help="fatigue of a recording with other fatigue settings, "
                                        "without re-running the model")
     p.add_argument("recording", help="a .mcap file or its run directory")
@@ -324,6 +357,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_fatigue)
+    p = sub.add_parser("sweep", help="run a sweep file's load cases on Dask distributed: "
+                                     "results table, long-term fatigue, plots")
+    p.add_argument("sweep", type=Path, help="a sweep file (e.g. config/sweep.yaml)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:8786",
+                   help="an existing Dask scheduler (default: a LocalCluster here)")
+    p.add_argument("--workers", type=int, help="LocalCluster worker processes (default: "
+                                               "the machine's cores)")
+    p.add_argument("--out", type=Path, help="output directory (default sweeps/<sweep name>)")
+    p.add_argument("--record", action="store_true",
+                   help="write each case's MCAP recording under DIR/runs/")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the cases DIR/cases.jsonl holds (keyed by a hash of their "
+                        "full config) and run only the others")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--json", action="store_true", help="summary.json on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
     return parser
 
 

@@ -33,7 +33,7 @@ from riser_ros.recording import message_definition, read_recording, type_descrip
 ROOT = Path(__file__).resolve().parent.parent
 VENV = ROOT / ".venv-noros"
 CONFIG = ROOT / "config" / "riser.yaml"
-PACKAGES = ("numpy", "scipy", "mcap", "zstandard", "PyYAML", "matplotlib", "rainflow")
+PACKAGES = ("numpy", "scipy", "mcap", "zstandard", "PyYAML", "matplotlib", "rainflow", "numba")
 SMALL = ["--set", "solver.n_elements=20", "--set", "solver.dt=0.002"]
 SIM = ["--duration", "4", "--current", "0.8,30@1", "--flow", "0.0001@2", "--sample-rate",
        "25", "--quiet", "--record", "--name", "offline"]

@@ -22,9 +22,10 @@ the interval. :func:`declarations` lists them for the ROS descriptors and the RE
 from __future__ import annotations
 
 import dataclasses
+import difflib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 import yaml
 
@@ -87,8 +88,26 @@ class RiserConfig(Section):
                                            "EA (dw/dz - its static value) to the effective "
                                            "tension of the transverse motion")
 
+    yield_stress: float = declare(355.0e6, "Pa", "yield stress of the wall: a fibre stress "
+                                  "beyond it is an implausible state (not published; reset, "
+                                  "ERROR); with EA/E it bounds the top tension", "(0, 1e10]")
+    max_top_tension: float = declare(-1.0, "N", "largest top tension accepted, with its "
+                                     "variation (< 0: the wall's yield load yield_stress EA/E)",
+                                     "[-1, 1e10]")
+
+    def top_tension_limit(self) -> float:
+        """The largest top tension accepted [N]: max_top_tension, or when that is negative the
+        wall's yield load yield_stress x EA / E."""
+        if self.max_top_tension >= 0:
+            return self.max_top_tension
+        return self.yield_stress * self.axial_stiffness / self.youngs_modulus
+
     def __post_init__(self) -> None:
         super().__post_init__()
+        _check(self.top_tension + self.tension_amplitude <= self.top_tension_limit(),
+               "riser.top_tension", f"{self.top_tension:.6g} N (+ {self.tension_amplitude:.6g}"
+               f" N variation) beyond the limit {self.top_tension_limit():.6g} N "
+               "(riser.max_top_tension, or the yield load riser.yield_stress x EA/E)")
         _check(self.inner_diameter < self.outer_diameter, "riser.inner_diameter",
                f"must be smaller than riser.outer_diameter ({self.outer_diameter})")
         _check(self.structural_outer_diameter < 0
@@ -223,6 +242,13 @@ class SolverConfig(Section):
     dt: float = declare(0.001, "s", "fixed solver time step", "(0, 1]")
     rho_inf: float = declare(0.8, "-", "generalized-alpha spectral radius at infinite "
                              "frequency (1 = average-acceleration Newmark)", "[0, 1]")
+    kernel: str = declare("compiled", "-", "step kernel: compiled (Numba) or numpy (the "
+                          "reference implementation)")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check(self.kernel in ("compiled", "numpy"), "solver.kernel",
+               f"must be one of compiled, numpy, got {self.kernel!r}")
 
 
 @dataclass(frozen=True)
@@ -230,14 +256,14 @@ class NodeConfig(Section):
     """The ROS node's pacing and outputs."""
 
     SECTION = "node"
-    publish_rate: float = declare(50.0, "Hz", "output publish rate (timer rate)", "(0, 1000]",
+    publish_rate: float = declare(50.0, "Hz", "output publish rate (timer rate)", "(0.5, 1000]",
                                   runtime=True)
     realtime_factor: float = declare(1.0, "-", "simulated / clock time: 1 wall clock, k: "
                                      "k times faster, 0: as fast as possible", "[0, 1000]",
                                      runtime=True)
     max_catchup_steps: int = declare(2000, "-", "most solver steps per timer tick; beyond: "
                                      "overrun", "[1, 1000000]", runtime=True)
-    diagnostics_rate: float = declare(1.0, "Hz", "/diagnostics publish rate", "(0, 1000]",
+    diagnostics_rate: float = declare(1.0, "Hz", "/diagnostics publish rate", "(0.05, 100]",
                                       runtime=True)
     publish_clock: bool = declare(True, "-", "publish /clock with the simulated time (not "
                                   "with use_sim_time)", runtime=True)
@@ -252,6 +278,11 @@ class RecordingConfig(Section):
     directory: str = declare("runs", "-", "directory in which each run's recording "
                                     "folder is made")
     chunk_size: int = declare(262144, "bytes", "MCAP chunk size", "[1024, 268435456]")
+    max_file_size: int = declare(0, "bytes", "split the recording into a new file once the "
+                                 "current one holds this much (0: no limit)", "[0, 1e15]")
+    max_duration: float = declare(0.0, "s", "split the recording into a new file once the "
+                                  "current one spans this long in log time (0: no limit)",
+                                  "[0, 1e9]")
 
 
 @dataclass(frozen=True)
@@ -288,6 +319,10 @@ class FatigueConfig(Section):
                             "and its recording (riser analyze and riser fatigue work either way)")
     publish_rate: float = declare(1.0, "Hz", "fatigue topic rate, per simulated second "
                                   "(at most the output rate node.publish_rate)", "(0, 1000]")
+    stress_resolution: float = declare(1000.0, "Pa", "hot-spot stresses are rounded to this "
+                                       "before counting (live and offline alike): a riser at "
+                                       "rest stops costing a count; 0: no rounding",
+                                       "[0, 1e7]")
     rate_window: float = declare(600.0, "s", "live damage rate: damage of the cycles closed "
                                  "over the last rate_window of simulated time, over that time",
                                  "(0, 1e7]")
@@ -398,6 +433,18 @@ def _coerce(cls: type, key: str, name: str, value: Any) -> Any:
     return value
 
 
+def unknown_key(dotted: str, known: Iterable[str]) -> ConfigError:
+    """The error for an unknown dotted key [-], naming the nearest known key when one is close."""
+    near = difflib.get_close_matches(dotted, sorted(known), n=1, cutoff=0.6)
+    hint = f" (did you mean {near[0]}?)" if near else ""
+    return ConfigError(f"{dotted}: unknown configuration key{hint}")
+
+
+def known_keys() -> list[str]:
+    """Every dotted configuration key, in declaration order."""
+    return [f"{s}.{f.name}" for s in _SECTIONS for f in fields(_section_class(s))]
+
+
 def from_dict(data: Mapping[str, Any]) -> Config:
     """Build a :class:`Config` from nested ``{section: {key: value}}``; unknown keys raise."""
     if not isinstance(data, Mapping):
@@ -417,8 +464,8 @@ def from_dict(data: Mapping[str, Any]) -> Config:
         for key, value in values.items():
             dotted = f"{sname}.{key}"
             if key not in known:
-                raise ConfigError(f"{dotted}: unknown configuration key "
-                                  f"(known in {sname}: {', '.join(sorted(known))})")
+                err = unknown_key(dotted, known_keys())
+                raise ConfigError(f"{err} (known in {sname}: {', '.join(sorted(known))})")
             kwargs[key] = _coerce(cls, dotted, key, value)
         sections[sname] = cls(**kwargs)
     return Config(**sections)
@@ -527,7 +574,7 @@ def config_from_yaml(text: str, overrides: list[str] | tuple[str, ...] = (),
     try:
         data = yaml.safe_load(text) or {}
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{source}: not valid YAML: {exc}") from None
+        raise ConfigError(f"{source}: not valid YAML: {' '.join(str(exc).split())}") from None
     if not isinstance(data, Mapping):
         raise ConfigError(f"{source}: not a YAML mapping")
     return apply_overrides(from_dict(node_parameters(data, source)), overrides)

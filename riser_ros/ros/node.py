@@ -14,15 +14,17 @@ input stays. Runtime parameter changes are validated before and applied after th
 
 from __future__ import annotations
 
-import signal
+if __name__ == "__main__":  # run as a program: Ctrl-C during the imports ends it quietly
+    from . import startup  # noqa: F401
+
 import sys
 import time
 from typing import Callable
 
-import rclpy
+import numpy as np
+
 from builtin_interfaces.msg import Time
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
@@ -34,9 +36,11 @@ from ..model.fatigue_monitor import FatigueMonitor, FatigueState
 from ..model.hydrodynamics import configured_current
 from ..model.input_guard import RejectionCounter, guarded
 from ..model.pacing import Pacer
+from ..model.plausibility import implausibility
 from ..recording.run_recorder import SOURCE_NODE, RunRecorder, run_name
 from . import diagnostics as diag
 from . import messages as m
+from . import shutdown
 from .interface import create_publisher, create_subscriptions
 from .node_parameters import ParameterBridge
 from .parameters import CURRENT_KEYS
@@ -177,7 +181,8 @@ class RiserNode(Node):
         if plan.steps:
             t0 = time.perf_counter()
             try:
-                self._sim.step(plan.steps)
+                with np.errstate(over="ignore", invalid="ignore"):  # reported as a reset
+                    self._sim.step(plan.steps)
             except NonFiniteStateError as exc:
                 self._solver_reset(str(exc))
                 return
@@ -219,6 +224,10 @@ class RiserNode(Node):
         te, tw = sim.effective_tension, sim.wall_tension
         if not all(map(m.all_finite, (disp, moments, te, tw))):
             self._solver_reset(f"non-finite outputs at t = {sim.time:.6g} s")
+            return
+        why = implausibility(sim.riser.props, disp, tw, moments)
+        if why is not None:
+            self._solver_reset(f"{why} at t = {sim.time:.6g} s")
             return
         stamp_ns, sim_ns = self._stamp_ns(), self._sim_time_ns()
         now = self.get_clock().now().nanoseconds  # one log time for the whole sample
@@ -290,6 +299,9 @@ class RiserNode(Node):
                        "recording": self._recording_state()})
         level = diag.level_of(resets, dropped, n_rej)
         text = diag.summary_message(level, resets, dropped, n_rej)
+        if not self._paused and not per.first:
+            level, text = diag.check_pace(level, text, values["realtime factor achieved"],
+                                          pacer.realtime_factor)
         if self._fatigue_state is not None:
             level, text = diag.add_fatigue(values, level, text, self._fatigue_state, self._z,
                                            self._cfg.fatigue.warn_life_years)
@@ -302,7 +314,8 @@ class RiserNode(Node):
         self._record(lambda rec, now: rec.write_serialized("/diagnostics",
                                                            serialize_message(status), now))
         self._period = diag.Period(wall0=now_wall, sim0=sim.time,
-                                   dropped0=pacer.dropped_total, resets0=self._resets)
+                                   dropped0=pacer.dropped_total, resets0=self._resets,
+                                   first=False)
 
     # -- inputs ---------------------------------------------------------------------------------
     def _input(self, topic: str, msg) -> None:
@@ -406,30 +419,20 @@ class RiserNode(Node):
 
 
 def main(args=None) -> int:
-    """Entry point of ``riser_node``: 0 on Ctrl-C or SIGTERM, 1 on a bad configuration."""
-    rclpy.init(args=args)
+    """Entry point of ``riser_node``: 0 when Ctrl-C or SIGTERM stops the running node (its
+    recording complete, whatever further signals come), 128 + signal when one came before it
+    ran, 1 on a bad configuration (:mod:`.shutdown`)."""
+    stop = shutdown.init(args)
     try:
         node = RiserNode()
     except (ValueError, TypeError, ParameterException) as exc:
         print(f"riser_node: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
+        shutdown.finish(None)
         return 1
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:  # rclpy's RCLError
-        if node.context.ok():
-            raise
-        # the signal handler shut the context down in the middle of a callback: a normal end
+        return shutdown.spin(node, stop)
     finally:
-        # once shutdown has begun, a second Ctrl-C or SIGTERM (a terminal and make, or launch,
-        # each send one) must not cut finishing the recording short
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        shutdown.finish(node)
 
 
 if __name__ == "__main__":
