@@ -18,18 +18,20 @@ from .envelopes import Envelope
 from .transfer import INPUT_POWER_FLOOR, TransferFunction
 
 __all__ = ["displacement_envelopes", "moment_envelopes", "time_history", "spectrogram_plot",
-           "transfer_plot", "envelope_overlay", "fatigue_plot"]
+           "transfer_plot", "envelope_overlay", "fatigue_plot", "new_figure", "save_figure"]
 
 _DPI = 110
 
 
-def _figure(width: float, height: float) -> Figure:
+def new_figure(width: float, height: float) -> Figure:
+    """An Agg-backed figure of width x height [inch], constrained layout (no display)."""
     fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
 
-def _save(fig: Figure, path: Path) -> Path:
+def save_figure(fig: Figure, path: Path) -> Path:
+    """Write ``fig`` as PNG to ``path`` (its directory made); returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=_DPI)
@@ -66,12 +68,12 @@ def displacement_envelopes(z: np.ndarray, envelopes: Mapping[str, Envelope], pat
     names = list(envelopes)
     scale, unit = _length_scale([np.concatenate([e.maximum, e.minimum])
                                  for e in envelopes.values()])
-    fig = _figure(4.2 * len(names), 6.0)
+    fig = new_figure(4.2 * len(names), 6.0)
     axes = fig.subplots(1, len(names), sharey=True, squeeze=False)[0]
     for ax, name in zip(axes, names):
         _envelope_axes(ax, z, envelopes[name], scale, f"{name} displacement", unit)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def moment_envelopes(z: np.ndarray, envelopes: Mapping[str, Envelope], path: Path,
@@ -80,7 +82,7 @@ def moment_envelopes(z: np.ndarray, envelopes: Mapping[str, Envelope], path: Pat
     the per-node maximum fibre stress [MPa] in a last panel when given."""
     names = list(envelopes)
     panels = len(names) + (stress_max is not None)
-    fig = _figure(4.2 * panels, 6.0)
+    fig = new_figure(4.2 * panels, 6.0)
     axes = fig.subplots(1, panels, sharey=True, squeeze=False)[0]
     for ax, name in zip(axes, names):
         _envelope_axes(ax, z, envelopes[name], 1.0, f"{name} bending moment", "N m")
@@ -93,7 +95,7 @@ def moment_envelopes(z: np.ndarray, envelopes: Mapping[str, Envelope], path: Pat
         ax.legend(fontsize="small")
     axes[0].set_ylabel("elevation z above the bottom pin [m]")
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def time_history(time: np.ndarray, series: Mapping[str, np.ndarray], path: Path, title: str,
@@ -107,7 +109,7 @@ def time_history(time: np.ndarray, series: Mapping[str, np.ndarray], path: Path,
     rows = [(f"{n} [{unit}]", series[n] * scale, "tab:blue", "default") for n in names]
     rows += [(f"{label} [{u}]", v, "tab:green", "steps-post") for label, (v, u) in inputs.items()]
     zoom = zoom_s is not None and 0 < zoom_s < float(time[-1] - time[0])
-    fig = _figure(12.0 if zoom else 10.0, 2.3 * len(rows) + 0.7)
+    fig = new_figure(12.0 if zoom else 10.0, 2.3 * len(rows) + 0.7)
     grid = fig.subplots(len(rows), 2 if zoom else 1, sharex="col", squeeze=False,
                         width_ratios=[3, 1] if zoom else None)
     recent = time >= time[-1] - zoom_s if zoom else None
@@ -128,7 +130,7 @@ def time_history(time: np.ndarray, series: Mapping[str, np.ndarray], path: Path,
         grid[0, 1].set_title(f"last {zoom_s:.3g} s", fontsize="medium")
         grid[-1, 1].set_xlabel("time [s]")
     fig.suptitle(title + ("  (dotted: end of the skipped transient)" if transient else ""))
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def spectrogram_plot(panels: Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray]],
@@ -138,7 +140,7 @@ def spectrogram_plot(panels: Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarr
     """Spectrograms ``{name: (frequency [Hz], window-centre time [s], PSD [m^2/Hz])}`` as
     log-power images (60 dB range), one panel each; dashed lines at natural frequencies [Hz];
     frequencies up to f_max; the time axis over ``t_range`` [s] (the record)."""
-    fig = _figure(10.0, 3.2 * len(panels) + 0.6)
+    fig = new_figure(10.0, 3.2 * len(panels) + 0.6)
     axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
     for ax, (name, (f, t, s)) in zip(axes, panels.items()):
         keep = f <= (f_max if f_max else f[-1])
@@ -163,7 +165,7 @@ def spectrogram_plot(panels: Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarr
         axes[-1].set_xlim(*t_range)
     axes[-1].set_xlabel("time from the start of the recording [s] (window centres)")
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def transfer_plot(tf: TransferFunction, path: Path, title: str, gain_unit: str,
@@ -174,7 +176,7 @@ def transfer_plot(tf: TransferFunction, path: Path, title: str, gain_unit: str,
     the input's spectral peak and the natural frequencies marked."""
     f = tf.frequency
     band = (f > 0) & (f <= (f_max if f_max else f[-1]))
-    fig = _figure(9.0, 8.0)
+    fig = new_figure(9.0, 8.0)
     ax_p, ax_g, ax_c = fig.subplots(3, 1, sharex=True)
     ax_p.semilogy(f[band], np.maximum(tf.input_psd[band], 1e-300), color="tab:green", lw=1.2,
                   label=f"{input_label} PSD")
@@ -204,7 +206,7 @@ def transfer_plot(tf: TransferFunction, path: Path, title: str, gain_unit: str,
     ax_c.set_xlabel(f"frequency [Hz]  (Welch, {tf.nperseg} samples per segment, "
                     f"bin {tf.resolution:.3g} Hz)")
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def envelope_overlay(runs: Mapping[str, tuple[np.ndarray, Mapping[str, Envelope]]],
@@ -216,7 +218,7 @@ def envelope_overlay(runs: Mapping[str, tuple[np.ndarray, Mapping[str, Envelope]
     names = [c for c in runs[labels[0]][1] if all(c in runs[k][1] for k in labels)]
     scale, shown = (_length_scale([e.maximum for _, envs in runs.values()
                                    for e in envs.values()]) if unit == "m" else (1.0, unit))
-    fig = _figure(4.2 * len(names), 6.0)
+    fig = new_figure(4.2 * len(names), 6.0)
     axes = fig.subplots(1, len(names), sharey=True, squeeze=False)[0]
     colours = ["tab:blue", "tab:red", "tab:green", "tab:purple"]
     for ax, name in zip(axes, names):
@@ -234,7 +236,7 @@ def envelope_overlay(runs: Mapping[str, tuple[np.ndarray, Mapping[str, Envelope]
         ax.legend(fontsize="x-small", loc="best")
     axes[0].set_ylabel("elevation z above the bottom pin [m]")
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def fatigue_plot(z: np.ndarray, life: np.ndarray, ranges: np.ndarray, counts: np.ndarray,
@@ -242,7 +244,7 @@ def fatigue_plot(z: np.ndarray, life: np.ndarray, ranges: np.ndarray, counts: np
     """Fatigue life [year] at each node's worst hot spot against elevation (n,) [m] on a log
     scale (nodes without damage left out), and the rainflow histogram of the worst hot spot:
     cycles [-] (half cycles count 0.5) against stress range [MPa] of ranges (k,) [Pa]."""
-    fig = _figure(10.0, 5.5)
+    fig = new_figure(10.0, 5.5)
     ax_life, ax_hist = fig.subplots(1, 2)
     finite = np.isfinite(life) & (life > 0)
     ax_life.semilogx(life[finite], z[finite], "o-", ms=2.5, lw=1.2, color="tab:red")
@@ -262,4 +264,4 @@ def fatigue_plot(z: np.ndarray, life: np.ndarray, ranges: np.ndarray, counts: np
     ax_hist.set_title(f"rainflow histogram, node {worst}")
     ax_hist.grid(True, alpha=0.3)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)

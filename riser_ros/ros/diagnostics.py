@@ -97,11 +97,15 @@ def check_pace(level: bytes, text: str, achieved: float, target: float) -> tuple
     PACE_TOLERANCE x the target [-] (none for target 0, as fast as possible)."""
     if target <= 0.0 or achieved >= PACE_TOLERANCE * target:
         return level, text
-    slow = (f"real-time factor {achieved:.3g} below {PACE_TOLERANCE:g} x the target "
-            f"{target:g}")
+    return _warn(level, text, f"real-time factor {achieved:.3g} below {PACE_TOLERANCE:g} x "
+                              f"the target {target:g}")
+
+
+def _warn(level: bytes, text: str, why: str) -> tuple[bytes, str]:
+    """At least WARN (ERROR stays), with ``why`` added to the summary text."""
     if level != DiagnosticStatus.ERROR:
         level = DiagnosticStatus.WARN
-    return level, slow if text == "ok" else f"{text}; {slow}"
+    return level, why if text == "ok" else f"{text}; {why}"
 
 
 def add_fatigue(values: dict, level: bytes, text: str, state, elevation: np.ndarray,
@@ -118,11 +122,8 @@ def add_fatigue(values: dict, level: bytes, text: str, state, elevation: np.ndar
                    "fatigue life [year]": life})
     if life >= warn_life_years:
         return level, text
-    low = (f"fatigue life {life:.3g} years at z = {float(elevation[j]):.4g} m, below "
-           f"{warn_life_years:g}")
-    if level != DiagnosticStatus.ERROR:
-        level = DiagnosticStatus.WARN
-    return level, low if text == "ok" else f"{text}; {low}"
+    return _warn(level, text, f"fatigue life {life:.3g} years at z = {float(elevation[j]):.4g}"
+                              f" m, below {warn_life_years:g}")
 
 
 def _fmt(v) -> str:

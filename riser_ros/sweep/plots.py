@@ -11,24 +11,10 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
+
+from ..analysis.plots import new_figure, save_figure
 
 __all__ = ["mode_selection_plot", "rms_plot", "life_plot", "series_by"]
-
-_DPI = 110
-
-
-def _figure(width: float, height: float) -> Figure:
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _save(fig: Figure, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=_DPI)
-    return path
 
 
 def series_by(rows: Sequence[dict], columns: Sequence[str]) -> dict[str, list[dict]]:
@@ -47,7 +33,7 @@ def series_by(rows: Sequence[dict], columns: Sequence[str]) -> dict[str, list[di
 
 def _against_speed(rows, columns, keys: dict[str, str], ylabel: str, title: str,
                    path: Path, integer: bool) -> Path:
-    fig = _figure(9.0, 4.0)
+    fig = new_figure(9.0, 4.0)
     axes = fig.subplots(1, len(keys), sharey=True)
     groups = series_by(rows, columns)
     for ax, (key, name) in zip(np.atleast_1d(axes), keys.items()):
@@ -64,7 +50,7 @@ def _against_speed(rows, columns, keys: dict[str, str], ylabel: str, title: str,
     np.atleast_1d(axes)[0].set_ylabel(ylabel)
     np.atleast_1d(axes)[0].legend(fontsize="small", loc="best")
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def mode_selection_plot(rows: Sequence[dict], columns: Sequence[str], path: Path) -> Path:
@@ -86,7 +72,7 @@ def life_plot(rows: Sequence[dict], long_term: dict | None, elevation: np.ndarra
               path: Path) -> Path:
     """Fatigue life [year] against elevation [m] (log scale): each case thin, the long-term
     life of the scatter diagram bold."""
-    fig = _figure(5.0, 6.0)
+    fig = new_figure(5.0, 6.0)
     ax = fig.subplots()
     drawn = False
     for r in rows:
@@ -108,4 +94,4 @@ def life_plot(rows: Sequence[dict], long_term: dict | None, elevation: np.ndarra
     ax.set_ylabel("elevation z above the bottom pin [m]")
     ax.set_title("fatigue life against elevation")
     ax.grid(True, which="both", alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
