@@ -90,15 +90,20 @@ class NodeProcess:
         return self._log_path.read_text()
 
     def stop(self, sig: int = signal.SIGINT, timeout: float = 5.0) -> int:
-        """Send ``sig`` and wait up to ``timeout`` [s]; the exit code (killed if it hangs)."""
+        """Send ``sig`` and wait up to ``timeout`` [s]; the exit code. A node that hangs is
+        asked for every thread's stack (SIGUSR1, faulthandler in ros/startup.py), then killed,
+        and the AssertionError carries its log with those stacks."""
         if self.proc.poll() is None:
             self.proc.send_signal(sig)
             try:
                 return self.proc.wait(timeout=timeout)
             except subprocess.TimeoutExpired:
+                self.proc.send_signal(signal.SIGUSR1)
+                time.sleep(1.0)
                 self.proc.kill()
                 self.proc.wait()
-                raise
+                raise AssertionError(f"the node did not stop within {timeout} s of signal "
+                                     f"{sig}; its log and stacks:\n{self.log()}") from None
         return self.proc.returncode
 
 

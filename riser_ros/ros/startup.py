@@ -13,6 +13,7 @@ the package never changes its signal handlers.
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 
@@ -28,6 +29,8 @@ def _exit_at_once(signum: int, frame) -> None:
 
 for _sig in (signal.SIGINT, signal.SIGTERM):
     signal.signal(_sig, _exit_at_once)
+# SIGUSR1 prints every thread's stack to stderr (what a hung executable is doing), and goes on
+faulthandler.register(signal.SIGUSR1, all_threads=True)
 # a parent may start us with both blocked (the demo does, so that a Ctrl-C inside Python's own
 # start-up, before this line, waits here instead of printing Python's traceback): take them now
 signal.pthread_sigmask(signal.SIG_UNBLOCK, (signal.SIGINT, signal.SIGTERM))
