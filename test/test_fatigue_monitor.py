@@ -167,3 +167,19 @@ def test_live_fatigue_can_be_switched_off():
     assert run_simulation(cfg, 2.0).fatigue == {}
     on = run_simulation(cfg.replace(**{"fatigue.enabled": True}), 2.0).fatigue
     assert sorted(on) == [0, 50, 100]     # samples at 0, 1 and 2 s at 50 Hz
+
+
+def test_a_monitor_never_updated_holds_bounded_memory_and_the_same_count():
+    """replay feeds every tick to a monitor; a recording without fatigue updates never asks for
+    one. The held samples are counted every 4096 (the count does not depend on when), so the
+    block stays bounded and the count is the one of a monitor updated every second."""
+    n_s, n = 10_001, 2
+    t = np.arange(n_s) / RATE
+    wall, moments = random_history(n_s, n, seed=7)
+    idle, fast = FatigueMonitor(Config(), n), FatigueMonitor(Config(), n)
+    for i in range(n_s):
+        idle.add(wall[i], moments[i])
+        assert idle.pending_samples < 4096
+    feed(fast, wall, moments, t)
+    np.testing.assert_allclose(idle.damage_with_residue(), fast.damage_with_residue(),
+                               rtol=1e-12, atol=0.0)

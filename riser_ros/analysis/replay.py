@@ -74,7 +74,9 @@ def replay(path, progress: bool = False) -> ReplayReport:
     epoch = int(meta.get(rf.KEY_SIM_EPOCH_NS, "0"))
     offline = source == rf.SOURCE_OFFLINE
     sim = Simulator(cfg)
-    monitor = FatigueMonitor(cfg, sim.riser.n_nodes, start=sim.time)
+    # the node and riser sim record fatigue updates only with fatigue.enabled
+    monitor = (FatigueMonitor(cfg, sim.riser.n_nodes, start=sim.time) if cfg.fatigue.enabled
+               else None)
     dt = sim.dt
     report = ReplayReport(source=source)
     peak: dict[str, float] = {}
@@ -115,7 +117,9 @@ def replay(path, progress: bool = False) -> ReplayReport:
             continue  # an output without its tick's clock: cannot be placed in time
         advance_to(at)
         recorded = decode_multiarray(rec.message).values
-        if name == "tension":   # one per tick: the sample the node's monitor was fed
+        if monitor is None and name == "fatigue":
+            continue
+        if name == "tension" and monitor is not None:   # one per tick: what the node counted
             monitor.add(sim.wall_tension, sim.bending_moments)
         mine = monitor.update(sim.time).as_array() if name == "fatigue" else _replayed(sim, name)
         if recorded.shape != mine.shape:

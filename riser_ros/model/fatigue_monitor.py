@@ -29,6 +29,9 @@ __all__ = ["HotSpots", "curve_of", "FatigueState", "FatigueMonitor"]
 
 #: Slack when comparing a simulated time with the next update time [s] (well below a step).
 _TIME_SLACK = 1e-9
+#: Samples held before they are counted even without an update (the count does not depend on
+#: when it runs), so a caller that never updates holds bounded memory [-].
+_MAX_BLOCK = 4096
 
 
 def curve_of(cfg: Config) -> SNCurve:
@@ -132,6 +135,11 @@ class FatigueMonitor:
         """Damage of the cycles closed so far (n_nodes, n_points) [-]."""
         return self._counter.damage
 
+    @property
+    def pending_samples(self) -> int:
+        """Samples added but not counted yet [-] (fewer than 4096)."""
+        return len(self._block)
+
     def damage_with_residue(self) -> np.ndarray:
         """The damage so far with the open residue counted as half cycles, as an offline count
         of the same history ends (n_nodes, n_points) [-]."""
@@ -146,6 +154,8 @@ class FatigueMonitor:
     def add(self, wall_tension: np.ndarray, moments: np.ndarray) -> None:
         """One output sample: wall tension (n,) [N], bending moments (n, 2) [N m]."""
         self._block.append(self.spots.stress(wall_tension, moments))
+        if len(self._block) >= _MAX_BLOCK:
+            self._flush()
 
     def due(self, time: float) -> bool:
         """Whether an update is due at simulated time ``time`` [s]."""
