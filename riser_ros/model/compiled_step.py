@@ -4,9 +4,10 @@ call and handles, in Python, what the kernel hands back (a refactor of the tensi
 a changed drag scale).
 
 Load hooks: the built-in ones (:class:`~.tension_variation.TensionVariation`,
-:class:`~.viv_coupling.VivCoupling`, :class:`~.top_motion.TopMotion`) have their compiled
-pieces here (the ``_tension_terms``, ``_viv_terms``, ``_top_terms`` methods of
-:class:`CompiledStep`, reading the hooks' arrays in place); a simulator carrying any other
+:class:`~.viv_coupling.VivCoupling`, :class:`~.top_motion.TopMotion`) hand the kernel their
+arrays through a public ``kernel_terms`` method each (the kernel advances them in place; VIV's
+counters come back through ``set_kernel_counters``, a due refactor through
+``TensionVariation.refactor_now``); a simulator carrying any other
 hook steps with the numpy kernel (:func:`unsupported_hooks`; the simulator logs it once).
 While a ramp of the inputs runs (current, flow) the ramp ticks in Python before every step and
 the kernel does one step at a time, so ramped runs keep exactly the numpy path's inputs.
@@ -34,7 +35,7 @@ from .integrator import csr_triple
 from .step_kernel import run_steps
 from .tension_variation import TensionVariation
 from .top_motion import TopMotion
-from .viv_coupling import AMPLIFICATION_EVERY, VivCoupling
+from .viv_coupling import VivCoupling
 
 if TYPE_CHECKING:
     from .simulator import Simulator
@@ -117,25 +118,20 @@ class CompiledStep:
         self._kg = csr_triple(-sp.csr_matrix(r.geometric_unit))
 
     def _tension_terms(self, hook: TensionVariation | None):
-        sim = self.sim
         if hook is None:
             return np.zeros(10), _CSR0, self._fb_dummy()
-        if sim.op is not hook._op:
-            hook._refresh(sim)
-        c0, c1, c2 = hook._c
-        tp = np.array([hook._mean, hook.amplitude, hook.omega, hook._built, hook._tau,
-                       hook._threshold, c0, c1, c2, 1.0 if hook.feedback else 0.0])
-        if not hook.feedback:
+        tp, matrices = hook.kernel_terms(self.sim)
+        if matrices is None:
             return tp, self._kg, self._fb_dummy()
-        key = (id(hook._strain), id(hook._slope), id(hook._t_ref))
+        strain, t_ref, slope, wh = matrices
+        key = (id(strain), id(slope), id(t_ref))
         if getattr(self, "_fb_key", None) != key:
             self._fb_key = key
-            n_el = hook._strain.shape[0]
-            self._fb = (*csr_triple(hook._strain), np.ascontiguousarray(hook._t_ref, float),
-                        *csr_triple(hook._slope), *csr_triple(hook._slope.T),
-                        np.ascontiguousarray(hook._wh, float),
-                        np.zeros(hook._strain.shape[1]), np.zeros(n_el),
-                        np.zeros((2, hook._slope.shape[0])))
+            n_el = strain.shape[0]
+            self._fb = (*csr_triple(strain), np.ascontiguousarray(t_ref, float),
+                        *csr_triple(slope), *csr_triple(slope.T),
+                        np.ascontiguousarray(wh, float),
+                        np.zeros(strain.shape[1]), np.zeros(n_el), np.zeros((2, slope.shape[0])))
         return tp, self._kg, self._fb
 
     @staticmethod
@@ -148,13 +144,7 @@ class CompiledStep:
         if hook is None:
             z23 = np.zeros((2, 3))
             return np.zeros(7), np.zeros((6, 2)), (np.zeros((3, 3)), z23, z23, z23)
-        off = hook._offset
-        pp = np.array([off.t0, off.tau, hook._omega, 1.0 if hook._harmonic else 0.0, hook._tau,
-                       float(hook._kd), float(hook._cols.start)])
-        vec = np.array([off.x0, off.v0, off.a0, off.x1, hook._amp, hook._c_top], float)
-        mats = tuple(np.ascontiguousarray(m, float) for m in
-                     (hook._cmat, hook._held_load, hook._load_sin, hook._load_cos))
-        return pp, vec, mats
+        return hook.kernel_terms()
 
     def _viv_terms(self, hook: VivCoupling | None):
         sim = self.sim
@@ -162,18 +152,11 @@ class CompiledStep:
             o = (_E1,) * 8
             a = (_E2, _E1, _E2, _E2, _E2, _E2, _E1, _E1)
             return np.zeros((2, 0)), o, a, np.zeros(3), np.zeros(6), _CSR0
-        osc = hook.oscillators
-        o = (osc.q, osc.q_t, osc._tau, osc._half, osc._heo, osc._p, osc._s, osc._dto2)
-        a = (hook._ep_int, hook._y_old, hook._e, hook._eswap, hook._m1, hook._m2, hook._amp,
-             sim._drag_scale)
-        vs = np.array([hook._weight, float(hook._count), float(hook._amp_count)])
-        vp = np.array([float(hook.stride), hook._alpha,
-                       1.0 if hook.cfg.drag_amplification else 0.0,
-                       float(AMPLIFICATION_EVERY), hook.diameter, sim._kd])
+        lift_dir, o, a, vs, vp = hook.kernel_terms(sim._drag_scale, sim._kd)
         hq = sim._quad.hat
         if getattr(self, "_hat_src", None) is not hq:
             self._hat_src, self._hat = hq, csr_triple(hq)
-        return hook._lift_dir, o, a, vs, vp, self._hat
+        return lift_dir, o, a, vs, vp, self._hat
 
     def _args(self, n_steps: int):
         sim = self.sim
@@ -230,13 +213,11 @@ class CompiledStep:
             sim.step_count += done
             left -= done
             if viv is not None:
-                vs = args[_VS]
-                viv._weight, viv._count, viv._amp_count = float(vs[0]), int(vs[1]), int(vs[2])
+                viv.set_kernel_counters(args[_VS])
             if scale_changed:
                 sim._version += 1
             if status == 1 and ten is not None:
-                ten._refactor_due = True
-                ten.after_solve(sim)
+                ten.refactor_now(sim)
 
     def compile(self, out=None) -> float:
         """Compile the kernel for this simulator's terms (a call of zero steps), printing to

@@ -194,6 +194,24 @@ class TensionVariation:
             sim.refactor(self.top_tension(sim, sim.time + self._tau))
 
     # -- outputs ----------------------------------------------------------------------------
+    def kernel_terms(self, sim: "Simulator") -> tuple[np.ndarray, tuple | None]:
+        """What the compiled step (model/compiled_step.py) reads of this hook: parameters (10,)
+        (mean and amplitude [N], omega [rad/s], the tension the matrices were built at [N], tau
+        [s], the refactor threshold [N], the three load coefficients, the feedback flag) and,
+        with the axial feedback, its matrices (strain, t_ref, slope, wh); None without."""
+        if sim.op is not self._op:
+            self._refresh(sim)
+        c0, c1, c2 = self._c
+        params = np.array([self._mean, self.amplitude, self.omega, self._built, self._tau,
+                           self._threshold, c0, c1, c2, 1.0 if self.feedback else 0.0])
+        matrices = (self._strain, self._t_ref, self._slope, self._wh) if self.feedback else None
+        return params, matrices
+
+    def refactor_now(self, sim: "Simulator") -> None:
+        """The compiled step found the tension beyond the refactor threshold: refactor."""
+        self._refactor_due = True
+        self.after_solve(sim)
+
     def tension_change(self, sim: "Simulator") -> np.ndarray | float:
         """T_e(t) - T_e,b at the present time: a scalar [N], or with the feedback per node
         (n_nodes,) [N] (the mean of the adjacent elements' EA w_z - EA w_b,z)."""

@@ -266,6 +266,19 @@ class TopMotion:
         force[:, -1] += self._drag_change(float(v[0]), float(v[1]))
 
     # -- outputs ----------------------------------------------------------------------------
+    def kernel_terms(self) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+        """What the compiled step (model/compiled_step.py) reads of this hook: parameters (7,)
+        (ramp start [s] and time [s], omega [rad/s], harmonic flag, tau [s], the drag factor, the
+        first coupled column), the offset ramp and motion (6,) (x0, v0, a0, x1, amplitude, top
+        drag coefficient) and the coupling matrices (coupling, held load, sine and cosine loads)."""
+        off = self._offset
+        params = np.array([off.t0, off.tau, self._omega, 1.0 if self._harmonic else 0.0,
+                           self._tau, float(self._kd), float(self._cols.start)])
+        vec = np.array([off.x0, off.v0, off.a0, off.x1, self._amp, self._c_top], float)
+        mats = tuple(np.ascontiguousarray(m, float) for m in
+                     (self._cmat, self._held_load, self._load_sin, self._load_cos))
+        return params, vec, mats
+
     def add_to_displacements(self, t: float, d: np.ndarray, rate: bool = False) -> np.ndarray:
         """Nodal displacements (n_nodes, 3) [m] (``rate``: velocities [m/s]) with the top
         node's X (Xd) added in place; returns d."""

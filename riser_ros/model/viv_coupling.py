@@ -246,6 +246,24 @@ class VivCoupling:
             self._amp[:] = vandiver_amplification(np.sqrt(var) / self.diameter)
             self._sim.set_drag_scale(self._amp)
 
+    def kernel_terms(self, drag_scale: np.ndarray, drag_factor: float) -> tuple:
+        """What the compiled step (model/compiled_step.py) reads and advances of this hook: the
+        lift directions, the oscillators' arrays, the running-RMS and amplification arrays with
+        the simulator's ``drag_scale`` (n_nodes,) [-], the counters (3,) (written back with
+        :meth:`set_kernel_counters`) and the parameters (6,) with ``drag_factor`` [-]."""
+        arrays = (self._ep_int, self._y_old, self._e, self._eswap, self._m1, self._m2, self._amp,
+                  drag_scale)
+        counters = np.array([self._weight, float(self._count), float(self._amp_count)])
+        params = np.array([float(self.stride), self._alpha,
+                           1.0 if self.cfg.drag_amplification else 0.0,
+                           float(AMPLIFICATION_EVERY), self.diameter, drag_factor])
+        return self._lift_dir, self.oscillators.kernel_arrays(), arrays, counters, params
+
+    def set_kernel_counters(self, counters: np.ndarray) -> None:
+        """Take back the counters (3,) the compiled step advanced (see :meth:`kernel_terms`)."""
+        self._weight, self._count, self._amp_count = (float(counters[0]), int(counters[1]),
+                                                      int(counters[2]))
+
     def present_load(self, sim: Simulator, force: np.ndarray) -> None:
         """Hook: add the lift at the present q into force (2, n_nodes) [N/m]."""
         force += self._lift_dir * self.oscillators.q

@@ -115,6 +115,12 @@ class WakeOscillators:
         self.rng = np.random.default_rng(self.seed)
 
     # -- configuration ---------------------------------------------------------------------
+    def kernel_arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays the compiled step (model/compiled_step.py) advances in place: q, q_t and
+        the integration constants (tau, half, heo, p, s, dt/2)."""
+        return (self.q, self.q_t, self._tau, self._half, self._heo, self._p, self._s,
+                self._dto2)
+
     def reset(self) -> None:
         """Back to the initial state: all off, the generator re-seeded. Call :meth:`set_speed`
         next to switch the oscillators in the current on (and seed them)."""
