@@ -144,46 +144,60 @@ def cholesky_solve2(chol, inv, y0, y1, n, m):
 @njit(cache=True)
 def cholesky_solve_b3(chol, inv, y0, y1, n, m):
     """:func:`cholesky_solve2` for half-bandwidth 3 (the Hermite beam's), the pending values
-    held in registers so that a row costs one multiply-add chain (n >= 4, m >= 4)."""
+    held in registers so that a row costs one multiply-add chain, and the two right-hand
+    sides' chains interleaved over their common rows (independent: they overlap in the
+    pipeline) (n >= m >= 4)."""
     l1, l2, l3 = chol[1], chol[2], chol[3]
-    # forward: L z = y
+    # forward: L z = y, both over the first m rows, then y0 alone
     a1, a2, a3 = y0[0], y0[1], y0[2]
     b1, b2, b3 = y1[0], y1[1], y1[2]
-    for j in range(n):
+    for j in range(m):
+        x0 = a1 * inv[j]
+        x1 = b1 * inv[j]
+        y0[j] = x0
+        y1[j] = x1
+        nxt0 = y0[j + 3] if j + 3 < n else 0.0
+        nxt1 = y1[j + 3] if j + 3 < m else 0.0
+        a1 = a2 - l1[j] * x0
+        b1 = b2 - l1[j] * x1
+        a2 = a3 - l2[j] * x0
+        b2 = b3 - l2[j] * x1
+        a3 = nxt0 - l3[j] * x0
+        b3 = nxt1 - l3[j] * x1
+    for j in range(m, n):
         x0 = a1 * inv[j]
         y0[j] = x0
         nxt0 = y0[j + 3] if j + 3 < n else 0.0
         a1 = a2 - l1[j] * x0
         a2 = a3 - l2[j] * x0
         a3 = nxt0 - l3[j] * x0
-        if j < m:
-            x1 = b1 * inv[j]
-            y1[j] = x1
-            nxt1 = y1[j + 3] if j + 3 < m else 0.0
-            b1 = b2 - l1[j] * x1
-            b2 = b3 - l2[j] * x1
-            b3 = nxt1 - l3[j] * x1
-    # back: L^T x = z
+    # back: L^T x = z, y0 alone over its last n - m rows, then both
     p1 = 0.0
     p2 = 0.0
     p3 = 0.0
-    for j in range(n - 1, -1, -1):
+    for j in range(n - 1, m - 1, -1):
         s0 = y0[j] - l3[j] * p3 - l2[j] * p2
         x0 = (s0 - l1[j] * p1) * inv[j]
         y0[j] = x0
         p3 = p2
         p2 = p1
         p1 = x0
-    p1 = 0.0
-    p2 = 0.0
-    p3 = 0.0
+    q1 = 0.0
+    q2 = 0.0
+    q3 = 0.0
     for j in range(m - 1, -1, -1):
-        s1 = y1[j] - l3[j] * p3 - l2[j] * p2
-        x1 = (s1 - l1[j] * p1) * inv[j]
+        s0 = y0[j] - l3[j] * p3 - l2[j] * p2
+        s1 = y1[j] - l3[j] * q3 - l2[j] * q2
+        x0 = (s0 - l1[j] * p1) * inv[j]
+        x1 = (s1 - l1[j] * q1) * inv[j]
+        y0[j] = x0
         y1[j] = x1
         p3 = p2
         p2 = p1
-        p1 = x1
+        p1 = x0
+        q3 = q2
+        q2 = q1
+        q1 = x1
 
 
 @njit(cache=True)

@@ -108,6 +108,7 @@ class CompiledStep:
         self._riser = None
         self._struct_key = None
         self._tx = np.zeros((2, sim.riser.n_t))   # scratch of the tension variation
+        self._held: tuple = (None, ())   # (key, the arguments after the first three)
 
     # -- the terms --------------------------------------------------------------------------
     def _riser_terms(self) -> None:
@@ -159,7 +160,15 @@ class CompiledStep:
         return lift_dir, o, a, vs, vp, self._hat
 
     def _args(self, n_steps: int):
+        """The kernel's arguments for ``n_steps`` steps, the tension variation and VIV hooks.
+        Without hooks everything but the step count and the time is what the simulator's
+        version (bumped whenever an input or a rebuild replaces an array) says it is, so the
+        tuple is built once per version; a hook's terms may change every call."""
         sim = self.sim
+        key = None if sim._hooks.before else (sim._version, id(sim.op), id(sim._quad),
+                                              id(sim.riser), id(sim.buf))
+        if key is not None and self._held[0] == key:
+            return (n_steps, sim._time0, sim.step_count) + self._held[1], None, None
         op = sim.op
         self._riser_terms()
         bands, pf, solve = op.kernel_terms()
@@ -195,6 +204,8 @@ class CompiledStep:
                 np.zeros((2, op.n)) if dof is None else dof, kind, fac, piv, kl, ku,
                 tp, *kg, *fb, self._tx, pp, pvec, *pmat, lift_dir, *osc, *vivarr, vs, vp,
                 *hat)
+        if key is not None:
+            self._held = (key, args[3:])
         return args, ten, viv
 
     # -- stepping ---------------------------------------------------------------------------

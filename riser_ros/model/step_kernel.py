@@ -194,7 +194,7 @@ def _viv_after(buf, n, osc, ep, y_old, e, eswap, m1, m2, vs, vp, amp, scale, hat
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def run_steps(n_steps, time0, count0, dims, flags, al, buf, a_prev,
               q_cols, q_vals, q_w, c_pts, k_pts, ct, extra, fp, vg,
               bands, pf_ip, pf_ix, pf_d, f_const, dof,
