@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -76,15 +77,19 @@ class HotSpots:
         """Hot-spot angles from the x axis (n_points,) [rad]."""
         return hot_spot_angles(self.n_points)
 
+    @cached_property
+    def _bending(self) -> np.ndarray:
+        """factor D_s / (2 I) (cos theta, sin theta) (2, n_points) [1/m^3]."""
+        th = self.angles
+        return np.array([np.cos(th), np.sin(th)]) * (self.factor * 0.5 * self.diameter
+                                                     / self.inertia)
+
     def stress(self, wall_tension, moments) -> np.ndarray:
         """Stress [Pa] (..., n_nodes, n_points) from wall tension (..., n_nodes) [N] and
         moments (..., n_nodes, 2) [N m] (leading axes, e.g. time, broadcast)."""
         wall = np.asarray(wall_tension, dtype=float)
-        m = np.asarray(moments, dtype=float)
-        th = self.angles
-        bending = (m[..., 0:1] * np.cos(th) + m[..., 1:2] * np.sin(th)) * (
-            0.5 * self.diameter / self.inertia)
-        sigma = self.factor * (wall[..., None] / self.area + bending)
+        sigma = np.asarray(moments, dtype=float) @ self._bending
+        sigma += (self.factor / self.area) * wall[..., None]
         if self.resolution > 0:
             return np.round(sigma / self.resolution) * self.resolution
         return sigma
@@ -125,7 +130,7 @@ class FatigueMonitor:
         self.window = float(f.rate_window)
         self.dff = float(f.dff)
         self._counter = StreamingDamage((n_nodes, self.spots.n_points), self.curve)
-        self._block: list[np.ndarray] = []
+        self._block: list[tuple[np.ndarray, np.ndarray]] = []   # (wall (n,), moments (n, 2))
         self._next = float(start)
         self._history: deque[tuple[float, np.ndarray]] = deque([(float(start),
                                                                 self._counter.damage.copy())])
@@ -148,12 +153,15 @@ class FatigueMonitor:
 
     def _flush(self) -> None:
         if self._block:
-            self._counter.update(np.stack(self._block))
+            wall, moments = (np.stack(a) for a in zip(*self._block))
+            self._counter.update(self.spots.stress(wall, moments))
             self._block = []
 
     def add(self, wall_tension: np.ndarray, moments: np.ndarray) -> None:
-        """One output sample: wall tension (n,) [N], bending moments (n, 2) [N m]."""
-        self._block.append(self.spots.stress(wall_tension, moments))
+        """One output sample: wall tension (n,) [N], bending moments (n, 2) [N m] (copied; the
+        hot-spot stresses of the samples are computed together when they are counted)."""
+        self._block.append((np.array(wall_tension, dtype=float),
+                            np.array(moments, dtype=float)))
         if len(self._block) >= _MAX_BLOCK:
             self._flush()
 

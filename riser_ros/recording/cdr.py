@@ -291,7 +291,7 @@ class MarkerEncoder:
                        tuple(map(float, orientation)), tuple(map(float, scale)),
                        tuple(map(float, color)), int(lifetime_ns), bool(frame_locked))
         self._text = text
-        self._cache: tuple[int, bytes] | None = None
+        self._cache: tuple[tuple[str, int], tuple[bytes, bytes]] | None = None
 
     def _middle(self, pos: int) -> bytes:
         """ns ... frame_locked, starting at ``pos`` (after the header) [bytes]."""
@@ -305,18 +305,28 @@ class MarkerEncoder:
         return b"".join(out.parts)
 
     def encode(self, stamp_ns: int, frame_id: str, points: np.ndarray) -> bytes:
-        """The marker at ``stamp_ns`` [ns] in ``frame_id`` with ``points`` (k, 3) [m]."""
+        """The marker at ``stamp_ns`` [ns] in ``frame_id`` with ``points`` (k, 3) [m]. Only the
+        stamp and the points change from one call to the next, so the bytes around them are
+        built once per (frame id, number of points) and the points appended in bulk."""
         pts = np.ascontiguousarray(points, dtype="<f8").reshape(-1, 3)
+        key = (frame_id, pts.shape[0])
+        if self._cache is None or self._cache[0] != key:
+            self._cache = (key, self._layout(frame_id, pts.shape[0]))
+        middle, tail = self._cache[1]
+        return b"".join((_ENCAPSULATION, struct.pack("<iI", *divmod(int(stamp_ns), 1_000_000_000)),
+                         middle, pts.tobytes(), tail))
+
+    def _layout(self, frame_id: str, k: int) -> tuple[bytes, bytes]:
+        """The bytes between the stamp and the k points, and those after the points."""
         out = _Out()
-        out.stamp(stamp_ns)
+        out.stamp(0)
         out.string(frame_id)
-        if self._cache is None or self._cache[0] != out.pos:
-            self._cache = (out.pos, self._middle(out.pos))
-        out.raw(self._cache[1])
-        out.pack("I", 4, pts.shape[0])
-        if pts.size:                          # a sequence of structs: aligned by its first
+        out.raw(self._middle(out.pos))
+        out.pack("I", 4, k)
+        if k:                                 # a sequence of structs: aligned by its first
             out.pack("", 8)
-            out.raw(pts.tobytes())
+        head = b"".join(out.parts)[8:]        # after the stamp
+        out = _Out(out.pos + 24 * k)
         out.pack("I", 4, 0)                       # colors
         out.string("")                            # texture_resource
         out.stamp(0)                              # texture.header
@@ -329,4 +339,4 @@ class MarkerEncoder:
         out.string("")                            # mesh_file.filename
         out.pack("I", 4, 0)                       # mesh_file.data
         out.pack("?", 1, False)                   # mesh_use_embedded_materials
-        return out.payload()
+        return head, b"".join(out.parts)
