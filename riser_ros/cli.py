@@ -117,48 +117,13 @@ def scenario_events(path: Path, duration: float) -> list[InputEvent]:
     return events
 
 
-def _sim_recorder(cfg, args: argparse.Namespace):
-    """A RunRecorder for ``riser sim`` and its sample/event hooks, or (None, None, None)."""
+def _sim_recording(cfg, args: argparse.Namespace):
+    """The recording of a ``riser sim`` run, or None."""
     record = cfg.recording.enabled if args.record is None else args.record
     if not record:
-        return None, None, None
-    from .recording.run_recorder import RunRecorder, run_name, stamp_ns
-    riser = Riser(cfg)
-    directory = args.directory or cfg.recording.directory
-    rec = RunRecorder(cfg, riser.z, name=args.name or run_name("riser_sim", directory),
-                      directory=directory)
-    rec.write_elevations(stamp_ns(0.0))
-
-    def record_inputs(sim: Simulator, t_ns: int) -> None:
-        if cfg.current.profile:
-            rec.write_profile(t_ns, np.asarray(cfg.current.profile))
-        else:
-            speed = np.hypot(sim.current[:, 0], sim.current[:, 1])
-            i = int(np.argmax(speed))
-            rec.write_current(t_ns, *sim.current[i])
-        rec.write_scalar("flow_rate", t_ns, sim.flow_rate)
-
-    def on_sample(sim: Simulator, result: RunResult, i: int) -> None:
-        t = stamp_ns(result.time[i])
-        if i == 0:
-            record_inputs(sim, t)
-            rec.write_scalar("top_tension", t, sim.top_tension)
-        fat = result.fatigue.get(i)
-        rec.write_outputs(t, result.displacement[i], result.bending_moment[i],
-                          result.tension[i, :, 0], result.tension[i, :, 1],
-                          sim_time_ns=int(round(result.time[i] * 1e9)),
-                          fatigue=None if fat is None else fat.as_array())
-
-    def on_event(sim: Simulator, ev: InputEvent) -> None:
-        t = stamp_ns(sim.time)
-        if ev.kind == "current":
-            rec.write_current(t, *ev.value)
-        elif ev.kind == "vessel_offset":
-            rec.write_vessel_offset(t, *ev.value)
-        else:
-            rec.write_scalar("flow_rate", t, ev.value[0])
-
-    return rec, on_sample, on_event
+        return None
+    from .recording.sim_recording import SimRecording
+    return SimRecording(cfg, Riser(cfg).z, name=args.name, directory=args.directory)
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
@@ -169,17 +134,19 @@ def cmd_sim(args: argparse.Namespace) -> int:
     if args.scenario:
         events += scenario_events(args.scenario, args.duration)
     progress = _sim_progress(args.duration, enabled=not args.quiet)
-    rec, on_sample, on_event = _sim_recorder(cfg, args)
+    rec = _sim_recording(cfg, args)
     try:
-        result: RunResult = run_simulation(cfg, args.duration, events,
-                                           sample_rate=args.sample_rate, progress=progress,
-                                           on_sample=on_sample, on_event=on_event,
-                                           live_fatigue=rec is not None and cfg.fatigue.enabled)
+        result: RunResult = run_simulation(
+            cfg, args.duration, events, sample_rate=args.sample_rate, progress=progress,
+            on_sample=None if rec is None else rec.on_sample,
+            on_event=None if rec is None else rec.on_event,
+            live_fatigue=False)    # the recording counts fatigue live on the samples it takes
     finally:
         status = rec.close() if rec is not None else None
     summary = summarise(cfg, result)
     summary["recording"] = None if rec is None else str(
-        rec.path if len(rec.paths) == 1 else rec.directory)   # a split run: its directory
+        rec.recorder.path if len(rec.recorder.paths) == 1
+        else rec.recorder.directory)   # a split run: its directory
     if status is not None and (status.error or status.dropped):
         summary["recording_error"] = status.error
         summary["recording_dropped"] = status.dropped

@@ -190,6 +190,11 @@ class Recorder:
         return self._written
 
     @property
+    def queued(self) -> int:
+        """Batches waiting for the writer thread [-]."""
+        return len(self._queue)
+
+    @property
     def is_open(self) -> bool:
         """True while the recorder accepts messages (not closing, not failed)."""
         return not (self._closing or self._finished or self._error is not None)

@@ -23,14 +23,15 @@ import numpy as np
 
 from .. import __version__
 from ..model.config import Config, dump_yaml
+from ..model.fatigue_monitor import FatigueMonitor
 from . import run_format as rf
-from .cdr import (MarkerEncoder, encode_clock, encode_float64, encode_multiarray,
-                  encode_vector3_stamped)
+from .cdr import encode_clock, encode_float64, encode_multiarray, encode_vector3_stamped
+from .output_messages import OutputEncoder
 from .recorder import Recorder, RecorderStatus
 from .run_format import SOURCE_NODE, SOURCE_OFFLINE
 
 __all__ = ["SIM_EPOCH_NS", "SOURCE_OFFLINE", "SOURCE_NODE", "run_name", "stamp_ns",
-           "RunRecorder", "RunArrays", "record_arrays"]
+           "RunRecorder", "RunArrays", "record_arrays", "messages_of_outputs"]
 
 #: Log time of simulated time zero in offline runs [ns] (the Unix epoch: sim time reads as is).
 SIM_EPOCH_NS = 0
@@ -61,6 +62,12 @@ def run_name(prefix: str = "riser", directory: str | Path | None = None) -> str:
         except FileExistsError:
             name = f"{base}_{k}"
     raise OSError(f"no free run name {base}_N in {parent} after {_MAX_NAME_TRIES} tries")
+
+
+def messages_of_outputs(with_clock: bool, with_fatigue: bool) -> int:
+    """Messages one :meth:`RunRecorder.write_outputs` records [-]: displacements, moments,
+    tension and the marker, with /clock and the fatigue update when given."""
+    return 4 + int(with_clock) + int(with_fatigue)
 
 
 def stamp_ns(seconds: float) -> int:
@@ -109,15 +116,18 @@ class RunRecorder:
                                            rf.KEY_SIM_EPOCH_NS: str(int(sim_epoch_ns))})
         for t in rf.TOPICS:
             self.recorder.add_topic(self.topic(t.name), t.type_name, t.qos)
-        z = self._elevation
-        length = float(z[-1] - z[0]) if z.size > 1 else 1.0
-        m = rf.RISER_MARKER
-        self.frame_id = frame_id
-        self._marker = MarkerEncoder(
-            ns=m["ns"], id=m["id"], type=m["type"], action=m["action"],
-            orientation=m["orientation"], color=m["color"],
-            scale=(rf.marker_width(length, config.riser.outer_diameter), 0.0, 0.0))
+        self._encoder = OutputEncoder(self._elevation, config.riser.outer_diameter, frame_id)
         self._labels = {t.name: t.labels for t in rf.TOPICS}
+        self._monitor: FatigueMonitor | None = None
+
+    @property
+    def frame_id(self) -> str:
+        """The marker's frame."""
+        return self._encoder.frame_id
+
+    @frame_id.setter
+    def frame_id(self, value: str) -> None:
+        self._encoder.frame_id = value
 
     def topic(self, name: str) -> str:
         """The recorded (fully qualified) name of a topic."""
@@ -143,6 +153,11 @@ class RunRecorder:
         """Messages written, dropped, bytes, error (for diagnostics)."""
         return self.recorder.status
 
+    @property
+    def error(self) -> BaseException | None:
+        """What stopped the recording (disk full, ...), or None."""
+        return self.recorder.error
+
     def write_serialized(self, topic: str, data: bytes, log_time_ns: int) -> bool:
         """Record the CDR bytes of a message of a table topic (an input as received, an output
         as published) at log time [ns]."""
@@ -166,23 +181,44 @@ class RunRecorder:
         [ns], default the log time), as the node publishes them, and, when ``sim_time_ns``
         [ns] is given, the /clock sample of the tick first; then the fatigue update (n, 3)
         (rate [1/year], damage [-], angle [deg]) when the tick made one."""
-        d = np.asarray(displacement, float)
-        points = d * marker_scale
-        points[:, 2] += self._elevation
         stamp = log_time_ns if stamp_ns is None else stamp_ns
+        return self.write_encoded(log_time_ns, self._encoder.encode(
+            displacement, moments, effective, wall, stamp, marker_scale, sim_time_ns, fatigue))
+
+    def write_encoded(self, log_time_ns: int, messages) -> bool:
+        """One output sample already encoded (:class:`~.output_messages.OutputEncoder`:
+        (topic, CDR bytes) pairs, as the node publishes them), written as one unit at log time
+        [ns]."""
         t = int(log_time_ns)
-        batch = [] if sim_time_ns is None else [(self.topic("/clock"), encode_clock(sim_time_ns), t)]
-        for topic, values in (("displacements", d),
-                              ("bending_moments", np.asarray(moments, float)),
-                              ("tension", np.column_stack((effective, wall)))):
-            batch.append((self.topic(topic), encode_multiarray(values, self._labels[topic]), t))
-        batch.append((self.topic("riser_marker"),
-                      self._marker.encode(stamp, self.frame_id, points), t))
-        if fatigue is not None:
-            batch.append((self.topic("fatigue"),
-                          encode_multiarray(np.asarray(fatigue, float), self._labels["fatigue"]),
-                          t))
-        return self.recorder.write_batch(batch)
+        return self.recorder.write_batch([(self.topic(name), data, t) for name, data in messages])
+
+    def count_fatigue(self, config: Config, start: float = 0.0) -> None:
+        """Count fatigue here, live, on the samples :meth:`write_output_block` writes (from
+        simulated time ``start`` [s]), and record its updates with them, as the node does on
+        its published outputs (riser sim records this way, so the count runs wherever the
+        recorder runs)."""
+        self._monitor = FatigueMonitor(config, self._elevation.size, start=start)
+
+    def write_output_block(self, log_time_ns, time_s, displacement, moments, effective,
+                           wall, sim_time_ns=None) -> bool:
+        """K output samples, each as :meth:`write_outputs` writes one: log times (K,) [ns],
+        simulated times (K,) [s], displacements (K, n, 3) [m], moments (K, n, 2) [N m],
+        effective and wall tension (K, n) [N], /clock times (K,) [ns] or None; with
+        :meth:`count_fatigue` each sample is counted and a due update written with it. True
+        if every sample was queued."""
+        ok = True
+        monitor = self._monitor
+        for k in range(len(log_time_ns)):
+            fatigue = None
+            if monitor is not None:
+                monitor.add(wall[k], moments[k])
+                if monitor.due(float(time_s[k])):
+                    fatigue = monitor.update(float(time_s[k])).as_array()
+            ok &= self.write_outputs(int(log_time_ns[k]), displacement[k], moments[k],
+                                     effective[k], wall[k],
+                                     sim_time_ns=None if sim_time_ns is None
+                                     else int(sim_time_ns[k]), fatigue=fatigue)
+        return ok
 
     def write_clock(self, log_time_ns: int, sim_time_ns: int) -> None:
         """A /clock sample carrying the simulated time [ns]."""
