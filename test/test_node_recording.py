@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from mcap.reader import make_reader
@@ -22,6 +23,7 @@ from mcap.stream_reader import StreamReader
 from mcap.records import Message as McapMessage
 from mcap_ros2.decoder import DecoderFactory
 from std_msgs.msg import Float64, Float64MultiArray
+from std_srvs.srv import Trigger
 
 from test_node_harness import (REPO, STARTUP_TIMEOUT, Client, NodeProcess, diag_values,
                                new_domain, warm_up)
@@ -161,8 +163,11 @@ def complete_chunk_messages(path: Path) -> int:
 
 
 def test_sigkill_leaves_a_recording_analyze_recovers(tmp_path):
+    """recording.writer: thread: a SIGKILL cuts the file; analyze recovers every message of
+    its complete chunks."""
     domain = new_domain()
-    node = NodeProcess(domain, {**PARAMS, "recording.chunk_size": 4096}, workdir=tmp_path)
+    node = NodeProcess(domain, {**PARAMS, "recording.chunk_size": 4096,
+                                "recording.writer": "thread"}, workdir=tmp_path)
     client = Client(domain)
     disp = client.subscribe(Float64MultiArray, "displacements")
     try:
@@ -183,6 +188,33 @@ def test_sigkill_leaves_a_recording_analyze_recovers(tmp_path):
     rec = summary["recovery"]
     assert rec["complete"] is False
     assert rec["messages_recovered"] == expected
+
+
+def test_sigkill_of_the_node_still_finishes_its_recording(tmp_path):
+    """recording.writer: process (the default): the recording's own process reads the end of
+    its input when the node is killed and finishes the file: complete, metadata.yaml written,
+    every sample a subscriber saw recorded but the last few the node had not yet handed over
+    (its sender writes every 5 ms)."""
+    domain = new_domain()
+    node = NodeProcess(domain, PARAMS, workdir=tmp_path)
+    client = Client(domain)
+    disp = client.subscribe(Float64MultiArray, "displacements")
+    try:
+        assert client.spin_until(lambda: len(disp) >= 100, STARTUP_TIMEOUT)
+        received = [np.asarray(m.data).tobytes() for _, m in disp.items]
+    finally:
+        client.close()
+        node.stop(signal.SIGKILL)
+    path = wait_for_file(node.runs)
+    deadline = time.monotonic() + 20.0
+    while not (path.parent / "metadata.yaml").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert (path.parent / "metadata.yaml").exists()
+    msgs = read_all(path)                   # through the summary: the file is complete
+    recorded = {np.asarray(m.data).tobytes() for _, m in msgs["/displacements"]}
+    assert sum(r in recorded for r in received) >= len(received) - 5
+    meta = yaml.safe_load((path.parent / "metadata.yaml").read_text())
+    assert meta["rosbag2_bagfile_information"]["message_count"] == sum(map(len, msgs.values()))
 
 
 @pytest.mark.parametrize("gap_s", [0.001, 0.1])
@@ -282,3 +314,26 @@ def test_realtime_factor_0_node_equals_riser_sim_for_the_same_inputs(fast_run, t
         np.testing.assert_allclose(np.asarray(d.data), mine, rtol=0, atol=1e-9 * scale)
         compared += 1
     assert compared >= 0.9 * len(node_disp) and compared > 50
+
+
+def test_the_events_executor_runs_and_stops_the_node(tmp_path):
+    """node.executor: events (rclpy.experimental.EventsExecutor): outputs and /diagnostics
+    flow, the ~/reset service answers, SIGINT ends the spin (exit 0) and the recording is
+    complete with every displacement a subscriber saw."""
+    domain = new_domain()
+    node = NodeProcess(domain, {**PARAMS, "node.executor": "events"}, workdir=tmp_path)
+    client = Client(domain)
+    disp = client.subscribe(Float64MultiArray, "displacements")
+    diag = client.subscribe(DiagnosticArray, "/diagnostics")
+    client.service(Trigger, "/riser_node/reset")
+    try:
+        assert client.spin_until(lambda: len(disp) >= 50 and len(diag) >= 1, STARTUP_TIMEOUT)
+        assert client.call(Trigger, "/riser_node/reset", Trigger.Request()).success
+        received = [np.asarray(m.data).tobytes() for _, m in disp.items]
+    finally:
+        client.close()
+    assert node.stop(signal.SIGINT, timeout=20.0) == 0, node.log()
+    path = wait_for_file(node.runs)
+    assert (path.parent / "metadata.yaml").exists()
+    recorded = {np.asarray(m.data).tobytes() for _, m in read_all(path)["/displacements"]}
+    assert all(r in recorded for r in received)

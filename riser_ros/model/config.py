@@ -267,6 +267,15 @@ class NodeConfig(Section):
                                       runtime=True)
     publish_clock: bool = declare(True, "-", "publish /clock with the simulated time (not "
                                   "with use_sim_time)", runtime=True)
+    executor: str = declare("single_threaded", "-", "rclpy executor that spins riser_node: events "
+                            "(rclpy.experimental.EventsExecutor, Jazzy's C++ event queue: "
+                            "about a third less CPU) or single_threaded "
+                            "(rclpy.executors.SingleThreadedExecutor)")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check(self.executor in ("events", "single_threaded"), "node.executor",
+               f"must be one of events, single_threaded, got {self.executor!r}")
 
 
 @dataclass(frozen=True)

@@ -25,9 +25,10 @@ import numpy as np
 
 from builtin_interfaces.msg import Time
 from rclpy.exceptions import ParameterException
+from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
-from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 
 from ..model import NonFiniteStateError, Simulator
@@ -37,6 +38,8 @@ from ..model.hydrodynamics import configured_current
 from ..model.input_guard import RejectionCounter, guarded
 from ..model.pacing import Pacer
 from ..model.plausibility import implausibility
+from ..recording.output_messages import OutputEncoder
+from ..recording.recorder_process import RecorderProcess, open_run_recorder
 from ..recording.run_recorder import SOURCE_NODE, RunRecorder, run_name
 from . import diagnostics as diag
 from . import messages as m
@@ -72,19 +75,15 @@ class RiserNode(Node):
         self._resets = 0
         self._paused = False
         self._input_ns: dict[str, int] = {}
-        self._recorder: RunRecorder | None = None
+        self._recorder: RunRecorder | RecorderProcess | None = None
         self._recording_error: str | None = None
         self._use_sim_time = bool(self.get_parameter("use_sim_time").value)
 
-        self._msg_disp = m.multiarray(n, 3, m.DISPLACEMENT_LABEL)
-        self._msg_moment = m.multiarray(n, 2, m.MOMENT_LABEL)
-        self._msg_tension = m.multiarray(n, 2, m.TENSION_LABEL)
+        # the outputs are published as the CDR bytes the recording stores (one encoding)
+        self._out = OutputEncoder(self._z, self._cfg.riser.outer_diameter, self._params.frame_id)
         self._fatigue = (FatigueMonitor(self._cfg, n, start=self._sim.time)
                          if self._cfg.fatigue.enabled else None)
         self._fatigue_state: FatigueState | None = None
-        self._msg_fatigue = m.multiarray(n, 3, m.FATIGUE_LABEL)
-        self._marker = m.riser_marker(self._params.frame_id, self._z,
-                                      self._cfg.riser.outer_diameter)
         self._pub_disp = create_publisher(self, "displacements")
         self._pub_moment = create_publisher(self, "bending_moments")
         self._pub_tension = create_publisher(self, "tension")
@@ -95,6 +94,9 @@ class RiserNode(Node):
         self._pub_diag = create_publisher(self, "/diagnostics")
         self._pub_clock = None
         self._update_clock_publisher()
+        self._pub_of = {"displacements": self._pub_disp, "bending_moments": self._pub_moment,
+                        "tension": self._pub_tension, "riser_marker": self._pub_marker,
+                        "fatigue": self._pub_fatigue}
 
         create_subscriptions(self, self._input)
 
@@ -119,6 +121,11 @@ class RiserNode(Node):
     def simulator(self) -> Simulator:
         """The simulator the node steps."""
         return self._sim
+
+    @property
+    def config(self):
+        """The node's present configuration (a :class:`~riser_ros.model.config.Config`)."""
+        return self._cfg
 
     def on_config_changed(self, old, new, changed: set[str]) -> None:
         """Apply a validated runtime parameter change (from the parameter bridge)."""
@@ -147,7 +154,7 @@ class RiserNode(Node):
             self._use_sim_time = bool(self.get_parameter("use_sim_time").value)
             self._update_clock_publisher()
         if "marker.frame_id" in changed:
-            self._marker.header.frame_id = self._params.frame_id
+            self._out.frame_id = self._params.frame_id
 
     # -- timers ---------------------------------------------------------------------------------
     def _restart_tick_timer(self) -> None:
@@ -232,25 +239,16 @@ class RiserNode(Node):
         stamp_ns, sim_ns = self._stamp_ns(), self._sim_time_ns()
         now = self.get_clock().now().nanoseconds  # one log time for the whole sample
         scale = self._params.displacement_scale
-        if self._pub_clock is not None:
-            self._emit(self._pub_clock, Clock(clock=_time_msg(sim_ns)))
-        self._emit(self._pub_disp, m.fill(self._msg_disp, disp))
-        self._emit(self._pub_moment, m.fill(self._msg_moment, moments))
-        self._emit(self._pub_tension, m.fill_columns(self._msg_tension, te, tw))
-        m.update_marker(self._marker, self._z, disp, scale)
-        self._marker.header.stamp = _time_msg(stamp_ns)
-        self._emit(self._pub_marker, self._marker)
         fatigue = self._update_fatigue(tw, moments)
-        if fatigue is not None:
-            self._emit(self._pub_fatigue, m.fill(self._msg_fatigue, fatigue))
-
-        def record(rec: RunRecorder, _: int) -> None:
-            # one unit per tick (a signal cannot cut a sample in half); /clock is logged even
-            # when not published: replay places the inputs by the simulated time of each tick
-            rec.frame_id = self._marker.header.frame_id
-            rec.write_outputs(now, disp, moments, te, tw, scale, stamp_ns, sim_time_ns=sim_ns,
-                              fatigue=fatigue)
-        self._record(record)
+        # /clock is encoded (and recorded) even when not published: replay places the inputs
+        # by the simulated time of each tick
+        msgs = self._out.encode(disp, moments, te, tw, stamp_ns, scale, sim_ns, fatigue)
+        for name, data in msgs:
+            pub = self._pub_clock if name == "/clock" else self._pub_of[name]
+            if pub is not None:
+                self._emit(pub, data)
+        # one unit per tick: a signal cannot cut a sample in half
+        self._record(lambda rec, _: rec.write_encoded(now, msgs))
 
     def _update_fatigue(self, wall, moments):
         """Feed the live fatigue count this sample; its update (n, 3) when one is due."""
@@ -370,7 +368,7 @@ class RiserNode(Node):
         if rec is None:
             return
         write(rec, self.get_clock().now().nanoseconds)
-        error = rec.recorder.error
+        error = rec.error
         if error is not None:
             self._recording_error = f"{type(error).__name__}: {error}"
             self.get_logger().error(f"recording {rec.path} stopped: {self._recording_error}")
@@ -392,10 +390,10 @@ class RiserNode(Node):
             return False, f"already recording to {self._recorder.path}"
         ns = self.get_namespace()
         directory = self._cfg.recording.directory
-        self._recorder = RunRecorder(self._cfg, self._z,
-                                     name=run_name("riser_node", directory),
-                                     namespace=ns if ns.endswith("/") else ns + "/",
-                                     source=SOURCE_NODE, frame_id=self._params.frame_id)
+        self._recorder = open_run_recorder(self._cfg, self._z,
+                                           name=run_name("riser_node", directory),
+                                           namespace=ns if ns.endswith("/") else ns + "/",
+                                           source=SOURCE_NODE, frame_id=self._params.frame_id)
         self._recording_error = None
         if hasattr(self, "_msg_elev"):  # restarted by ~/record: the latched sample again
             self._record(lambda rec, now: rec.write_elevations(now))
@@ -418,6 +416,13 @@ class RiserNode(Node):
         super().destroy_node()
 
 
+def make_executor(node: RiserNode) -> Executor:
+    """The executor ``node.executor`` names, on the node's context."""
+    if node.config.node.executor == "events":
+        return EventsExecutor(context=node.context)
+    return SingleThreadedExecutor(context=node.context)
+
+
 def main(args=None) -> int:
     """Entry point of ``riser_node``: 0 when Ctrl-C or SIGTERM stops the running node (its
     recording complete, whatever further signals come), 128 + signal when one came before it
@@ -430,7 +435,7 @@ def main(args=None) -> int:
         shutdown.finish(None)
         return 1
     try:
-        return shutdown.spin(node, stop)
+        return shutdown.spin(node, stop, make_executor(node))
     finally:
         shutdown.finish(node)
 

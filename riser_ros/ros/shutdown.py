@@ -24,7 +24,7 @@ from __future__ import annotations
 import signal
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions, install_signal_handlers
 
@@ -73,20 +73,35 @@ def install_rclpy_handlers() -> None:
     install_signal_handlers(SignalHandlerOptions.ALL)
 
 
-def spin(node: Node, stop: StopRequest) -> int:
-    """Spin ``node`` until SIGINT, SIGTERM or an external shutdown; the exit status: 0, or
-    128 + signal if one came while the node was built (then it is not spun at all)."""
+#: Longest wait of one spin_once [s]: a shutdown is noticed within it.
+SPIN_TIMEOUT = 0.25
+
+
+def spin(node: Node, stop: StopRequest, executor: Executor | None = None) -> int:
+    """Spin ``node`` (with ``executor``, default rclpy's) until SIGINT, SIGTERM or an external
+    shutdown; the exit status: 0, or 128 + signal if one came while the node was built (then it
+    is not spun at all)."""
     install_rclpy_handlers()
     if stop.signum is not None:
         return stop.exit_status
+    executor = executor or rclpy.get_global_executor()
     try:
-        rclpy.spin(node)
+        # rclpy.spin(node, executor) but with a bounded wait: Jazzy's EventsExecutor returns
+        # from spin_once only with a timeout (without one it blocks past the shutdown)
+        executor.add_node(node)
+        while node.context.ok():
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:  # rclpy's RCLError
         if node.context.ok():
             raise
         # the signal handler shut the context down in the middle of a callback: a normal end
+    finally:
+        try:
+            executor.remove_node(node)
+        except Exception:  # noqa: BLE001 - the node is destroyed next in any case
+            pass
     return 0
 
 
