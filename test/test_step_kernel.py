@@ -2,7 +2,8 @@
 
 Both kernels run 10 s of simulated time on every feature combination (VIV on/off with and
 without drag amplification, band and profile currents, current and flow ramps, a moving top
-with its offset ramp, a varying top tension with and without the axial feedback, internal flow
+with its offset ramp, current and flow ramps together (ramped inside the kernel when no
+hook runs, one step per call otherwise), a varying top tension with and without the axial feedback, internal flow
 so that S is not symmetric and the banded LU path runs) and must agree.
 
 Tolerances. The two kernels sum the right-hand side in different orders, so they differ by
@@ -45,6 +46,10 @@ CASES = {
                           "riser.axial_tension_feedback=true"], "rest", None),
     "flow_ramp": (["flow.rate=0.0001"], "static",
                   lambda s: s.set_flow_rate(0.0002, ramp_time=3.0)),
+    "current_ramp": ([], "static", lambda s: s.set_current((0.3, 0.2), ramp_time=2.0)),
+    "current_and_flow_ramps": (["flow.rate=0.0001"], "static",
+                               lambda s: (s.set_flow_rate(0.0002, ramp_time=3.0),
+                                          s.set_current((0.3, -0.1), ramp_time=1.5))),
     "current_ramp_viv": (["viv.enabled=true", "solver.dt=0.0005"], "static",
                          lambda s: s.set_current((0.3, 0.2), ramp_time=2.0)),
     "offset_ramp_profile": (["current.profile=[0.0,0.4,0.0,13.12,0.1,0.1]"], "static",

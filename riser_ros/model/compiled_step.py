@@ -9,8 +9,14 @@ arrays through a public ``kernel_terms`` method each (the kernel advances them i
 counters come back through ``set_kernel_counters``, a due refactor through
 ``TensionVariation.refactor_now``); a simulator carrying any other
 hook steps with the numpy kernel (:func:`unsupported_hooks`; the simulator logs it once).
-While a ramp of the inputs runs (current, flow) the ramp ticks in Python before every step and
-the kernel does one step at a time, so ramped runs keep exactly the numpy path's inputs.
+Ramps of the inputs (current, flow): with no load hooks the kernel ramps them itself, step by
+step as the numpy path's ``Simulator._tick_ramps`` does (the same formulas: the current at the
+points, the flow's change of the matrices as a load, ``flow_change_force``), and hands the step
+at which a ramp ends or the flow's matrices are due for a rebuild back to Python; with hooks
+(which hear every change of the inputs) the ramp ticks in Python before every step and the
+kernel does one step at a time. ``rp`` (ramps) = [current on, flow on, (1 - af) dt, current
+t0, t1, flow t0, t1, Q0, Q1, A_i, U_b, rebuild threshold, m_i, a1, (1 - af) dt, ((1 - af)
+dt)^2 / 2] [-, -, s, s, s, s, s, m^3/s, m^3/s, m^2, m/s, m/s, kg/m, s, s, s^2].
 
 Packed numbers (float64 vectors, by index): ``al`` = [alpha_m, (1 - af) dt, dt, dt^2 (1/2 -
 beta), dt^2 beta, dt (1 - gamma), dt gamma]; ``tp`` (tension) = [T_mean, dT, omega, T_b, tau,
@@ -31,6 +37,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 
+from .dynamic_system import FLOW_REBUILD
 from .integrator import csr_triple
 from .step_kernel import run_steps
 from .tension_variation import TensionVariation
@@ -117,6 +124,8 @@ class CompiledStep:
             return
         self._riser = r = sim.riser
         self._kg = csr_triple(-sp.csr_matrix(r.geometric_unit))
+        self._flow_mats = (*csr_triple(sp.csr_matrix(r.geometric_unit)),
+                           *csr_triple(sp.csr_matrix(r.gyroscopic_unit)))
 
     def _tension_terms(self, hook: TensionVariation | None):
         if hook is None:
@@ -159,14 +168,42 @@ class CompiledStep:
             self._hat_src, self._hat = hq, csr_triple(hq)
         return lift_dir, o, a, vs, vp, self._hat
 
-    def _args(self, n_steps: int):
+    def _ramp_terms(self, ramped: bool):
+        """(rp, c_start, c_delta, f_init): the ramps the kernel advances (none unless
+        ``ramped``) and the constant loads it starts each step from."""
+        sim = self.sim
+        op = sim.op
+        rp = np.zeros(16)
+        if not ramped:
+            return rp, _E2, _E2, op.f_const
+        nn = sim.riser.n_nodes
+        tau = (1.0 - sim.params.alpha_f) * sim.dt
+        rp[2], rp[14], rp[15] = tau, tau, 0.5 * tau**2
+        c_start = c_delta = _E2
+        cur = sim._ramps.get("current")
+        if cur is not None:
+            rp[0], rp[3], rp[4] = 1.0, cur.t0, cur.t1
+            c_start = np.ascontiguousarray(cur.start[:, nn:])
+            c_delta = np.ascontiguousarray((cur.end - cur.start)[:, nn:])
+        f_init = op.f_const
+        flow = sim._ramps.get("flow")
+        if flow is not None:
+            props = sim.riser.props
+            rp[1], rp[5], rp[6], rp[7], rp[8] = 1.0, flow.t0, flow.t1, flow.start, flow.end
+            rp[9], rp[10] = props.inner_area, sim._built_flow_speed
+            rp[11] = FLOW_REBUILD * abs(props.flow_speed(flow.end - flow.start))
+            rp[12], rp[13] = props.contents_mass, sim._rayleigh_a1
+            f_init = sim._f_const_base
+        return rp, c_start, c_delta, f_init
+
+    def _args(self, n_steps: int, ramped: bool = False):
         """The kernel's arguments for ``n_steps`` steps, the tension variation and VIV hooks.
         Without hooks everything but the step count and the time is what the simulator's
         version (bumped whenever an input or a rebuild replaces an array) says it is, so the
         tuple is built once per version; a hook's terms may change every call."""
         sim = self.sim
-        key = None if sim._hooks.before else (sim._version, id(sim.op), id(sim._quad),
-                                              id(sim.riser), id(sim.buf))
+        key = None if sim._hooks.before or ramped else (
+            sim._version, id(sim.op), id(sim._quad), id(sim.riser), id(sim.buf))
         if key is not None and self._held[0] == key:
             return (n_steps, sim._time0, sim.step_count) + self._held[1], None, None
         op = sim.op
@@ -199,11 +236,12 @@ class CompiledStep:
         pp, pvec, pmat = self._top_terms(top)
         lift_dir, osc, vivarr, vs, vp, hat = self._viv_terms(viv)
         kind, fac, piv, kl, ku = solve
+        rp, c_start, c_delta, f_init = self._ramp_terms(ramped)
         args = (n_steps, sim._time0, sim.step_count, dims, flags, al, sim.buf, sim._a_prev,
-                *self._interp, *pts, bands, *pf, op.f_const,
+                *self._interp, *pts, bands, *pf, f_init,
                 np.zeros((2, op.n)) if dof is None else dof, kind, fac, piv, kl, ku,
                 tp, *kg, *fb, self._tx, pp, pvec, *pmat, lift_dir, *osc, *vivarr, vs, vp,
-                *hat)
+                *hat, rp, c_start, c_delta, *self._flow_mats)
         if key is not None:
             self._held = (key, args[3:])
         return args, ten, viv
@@ -214,12 +252,16 @@ class CompiledStep:
         sim = self.sim
         left = int(n)
         while left > 0:
+            ramped = False
             if sim._ramps:
-                sim._tick_ramps()
-                k = 1
+                if sim._hooks.before:
+                    sim._tick_ramps()    # the hooks hear every change: one step per call
+                    k = 1
+                else:
+                    ramped, k = True, left
             else:
                 k = left
-            args, ten, viv = self._args(k)
+            args, ten, viv = self._args(k, ramped)
             done, status, scale_changed = run_steps(*args)
             sim.step_count += done
             left -= done
@@ -227,8 +269,32 @@ class CompiledStep:
                 viv.set_kernel_counters(args[_VS])
             if scale_changed:
                 sim._version += 1
-            if status == 1 and ten is not None:
+            if ramped:
+                if done:
+                    self._ramps_reached()
+                if status == 2:        # a ramp's end or a rebuild: this step as numpy does
+                    sim._tick_ramps()
+                    args, _, _ = self._args(1)
+                    done, _, _ = run_steps(*args)
+                    sim.step_count += done
+                    left -= done
+            elif status == 1 and ten is not None:
                 ten.refactor_now(sim)
+
+    def _ramps_reached(self) -> None:
+        """The simulator's inputs as the kernel's ramps left them: those of the last step
+        done (the current at its mid-step time, the flow rate and its load correction)."""
+        sim = self.sim
+        # the last step's t_mid, as _tick_ramps and the kernel compute it
+        t_mid = (sim._time0 + (sim.step_count - 1) * sim.dt) + (1.0 - sim.params.alpha_f) * sim.dt
+        cur = sim._ramps.get("current")
+        if cur is not None:
+            sim._ramp_s = min(max((t_mid - cur.t0) / (cur.t1 - cur.t0), 0.0), 1.0)
+            sim._show(cur.value(t_mid))
+        flow = sim._ramps.get("flow")
+        if flow is not None:
+            sim._flow_rate = float(flow.value(t_mid))
+            sim._flow_ramp_correction()      # (no hooks to tell: the kernel ramps without)
 
     def compile(self, out=None) -> float:
         """Compile the kernel for this simulator's terms (a call of zero steps), printing to

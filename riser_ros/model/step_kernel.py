@@ -203,11 +203,14 @@ def run_steps(n_steps, time0, count0, dims, flags, al, buf, a_prev,
               slt_ip, slt_ix, slt_d, wh, wa, te, sg, tx,
               pp, pvec, cmat, held, lsin, lcos,
               lift_dir, q, q_t, tau_q, half, heo, pq, sq, dto2,
-              ep, y_old, e, eswap, m1, m2, amp, scale, vs, vp, h_ip, h_ix, h_d):
+              ep, y_old, e, eswap, m1, m2, amp, scale, vs, vp, h_ip, h_ix, h_d,
+              rp, c_start, c_delta, gk_ip, gk_ix, gk_d, gy_ip, gy_ix, gy_d):
     """Advance the state by up to ``n_steps`` steps; returns (steps done, status, scale
     changed): status 0 all done, 1 the tension variation asks for a refactor after the last
-    step done. See the module docstring for the order of a step and compiled_step.py for the
-    arguments (all arrays and numbers, so that a call unboxes fast)."""
+    step done, 2 a current or flow ramp ends at the next step or its matrices are due for a
+    rebuild there (Python takes that step). See the module docstring for the order of a step
+    and compiled_step.py for the arguments (all arrays and numbers, so that a call unboxes
+    fast)."""
     n, nt, nn, ng = dims[0], dims[1], dims[2], dims[3]
     am, predict, dt = al[0], al[1], al[2]
     am1 = 1.0 - am
@@ -230,8 +233,35 @@ def run_steps(n_steps, time0, count0, dims, flags, al, buf, a_prev,
     scale_changed = False
     done = 0
     status = 0
+    cur_ramp, flow_ramp = rp[0] > 0.0, rp[1] > 0.0
+    fw = np.empty(nt)     # scratch of the flow correction: u* + a1 v*, v*, K_g fw, G v*
+    fv = np.empty(nt)
+    fk = np.empty(nt)
+    fg = np.empty(nt)
     for _ in range(n_steps):
         t = time0 + (count0 + done) * dt
+        flow_corr = False
+        ck = 0.0
+        cg = 0.0
+        if cur_ramp or flow_ramp:
+            t_mid = t + rp[2]
+            if (cur_ramp and t_mid >= rp[4]) or (flow_ramp and t_mid >= rp[6]):
+                status = 2     # a ramp ends at this step: its end is Python's
+                break
+            if flow_ramp:
+                sf = min(max((t_mid - rp[5]) / (rp[6] - rp[5]), 0.0), 1.0)
+                u_now = (rp[7] + (rp[8] - rp[7]) * sf) / rp[9]
+                if abs(u_now - rp[10]) > rp[11]:
+                    status = 2     # the matrices are due for a rebuild at this step
+                    break
+                flow_corr = u_now != rp[10]
+                ck = -rp[12] * (u_now * u_now - rp[10] * rp[10])
+                cg = 2.0 * rp[12] * (u_now - rp[10])
+            if cur_ramp:
+                sc = min(max((t_mid - rp[3]) / (rp[4] - rp[3]), 0.0), 1.0)
+                for p in range(2):
+                    for g in range(ng):
+                        c_pts[p, g] = c_start[p, g] + c_delta[p, g] * sc
         # the drag predictor v* and its value at the Gauss points
         for p in range(2):
             for i in range(nt):
@@ -243,6 +273,22 @@ def run_steps(n_steps, time0, count0, dims, flags, al, buf, a_prev,
         for p in range(2):
             for i in range(n):
                 y[p, i] = f_const[p, i]
+        if flow_corr:
+            # the flow terms' change since the matrices were built, at the predicted state
+            # of t_{n+1-af}: -(ck K_g(1) (u* + a1 v*) + cg G(1) v*) (dynamic_system's
+            # flow_change_force), into the transverse rows of both planes
+            tau, ht2, a1 = rp[14], rp[15], rp[13]
+            for p in range(2):
+                for i in range(nt):
+                    u_, v_, a_ = buf[p, i], buf[p, n + i], buf[p, 2 * n + i]
+                    fv[i] = v_ + tau * a_
+                    fw[i] = (u_ + tau * v_ + ht2 * a_) + a1 * fv[i]
+                    fk[i] = 0.0
+                    fg[i] = 0.0
+                csr_matvec_add(gk_ip, gk_ix, gk_d, fw, fk, nt)
+                csr_matvec_add(gy_ip, gy_ix, gy_d, fv, fg, nt)
+                for i in range(nt):
+                    y[p, i] += -(ck * fk[i] + cg * fg[i])
         for g in range(ng):
             c0, c1, c2, c3 = q_cols[g, 0], q_cols[g, 1], q_cols[g, 2], q_cols[g, 3]
             s0, s1, s2, s3 = q_vals[g, 0], q_vals[g, 1], q_vals[g, 2], q_vals[g, 3]
