@@ -191,7 +191,7 @@ def test_sigkill_leaves_a_recording_analyze_recovers(tmp_path):
 
 
 def test_sigkill_of_the_node_still_finishes_its_recording(tmp_path):
-    """recording.writer: process (the default): the recording's own process reads the end of
+    """recording.writer: process (the node's default, auto): the recording's own process reads the end of
     its input when the node is killed and finishes the file: complete, metadata.yaml written,
     every sample a subscriber saw recorded but the last few the node had not yet handed over
     (its sender writes every 5 ms)."""

@@ -73,9 +73,13 @@ def test_process_and_thread_record_the_same_messages(tmp_path):
 
 def test_open_run_recorder_follows_the_config(tmp_path):
     z = np.linspace(0.0, 10.0, 5)
-    for writer, cls in (("process", RecorderProcess), ("thread", RunRecorder)):
+    for writer, auto, cls in (("process", "thread", RecorderProcess),
+                              ("thread", "process", RunRecorder),
+                              ("auto", "process", RecorderProcess),
+                              ("auto", "thread", RunRecorder)):
         cfg = load_config(CONFIG, [f"recording.writer={writer}"])
-        rec = open_run_recorder(cfg, z, name=writer, directory=tmp_path)
+        rec = open_run_recorder(cfg, z, auto=auto, name=f"{writer}_{auto}",
+                                directory=tmp_path)
         assert type(rec) is cls
         rec.write_elevations(0)
         status = rec.close()

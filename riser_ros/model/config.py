@@ -292,14 +292,16 @@ class RecordingConfig(Section):
     max_duration: float = declare(0.0, "s", "split the recording into a new file once the "
                                   "current one spans this long in log time (0: no limit)",
                                   "[0, 1e9]")
-    writer: str = declare("process", "-", "who encodes and writes: process (a child process, "
-                          "off the run's cores; it finishes the file even if the run is "
-                          "killed) or thread (a writer thread in the run's process)")
+    writer: str = declare("auto", "-", "who encodes and writes: process (a child process, "
+                          "off the run's core; it finishes the file even if the run is "
+                          "killed), thread (a writer thread in the run's process) or auto "
+                          "(process for riser_node, thread for riser sim, whose solver runs "
+                          "faster than a child can write)")
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check(self.writer in ("process", "thread"), "recording.writer",
-               f"must be one of process, thread, got {self.writer!r}")
+        _check(self.writer in ("auto", "process", "thread"), "recording.writer",
+               f"must be one of auto, process, thread, got {self.writer!r}")
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,12 @@ finishes the file (summary, indexes, metadata.yaml). A child that fails or dies 
 ``status.error``; the caller is never raised into. Calls offered while more than
 ``queue_size`` of them wait unsent are dropped and counted (in messages).
 
-``recording.writer: process`` (the default) makes ``riser sim`` and the node record this way;
-``thread`` keeps the writer thread of :class:`~.recorder.Recorder` in the run's process.
+``recording.writer: process`` makes ``riser sim`` and the node record this way; ``thread``
+keeps the writer thread of :class:`~.recorder.Recorder` in the run's process; ``auto`` (the
+default) is process for the node and thread for ``riser sim``: a solver stepping 100 times
+faster than real time outruns a child that must also start up (about 0.45 s) and write five
+messages per sample in Python (measured: a 60 s run records at 0.40 x the speed of no
+recording in a child, 0.66 x with the thread).
 """
 
 from __future__ import annotations
@@ -273,10 +277,14 @@ class RecorderProcess:
             self._error = f"recording process exited (code {code}) before finishing the file"
 
 
-def open_run_recorder(config: Config, elevation: np.ndarray, **kwargs) -> RunRecorder | RecorderProcess:
+def open_run_recorder(config: Config, elevation: np.ndarray, auto: str = "process",
+                      **kwargs) -> RunRecorder | RecorderProcess:
     """The run recorder ``recording.writer`` asks for: a :class:`RecorderProcess` (process)
-    or a :class:`~.run_recorder.RunRecorder` (thread); same arguments, same API."""
-    cls = RecorderProcess if config.recording.writer == "process" else RunRecorder
+    or a :class:`~.run_recorder.RunRecorder` (thread); ``auto`` is what "auto" means for the
+    caller. Same arguments, same API."""
+    writer = config.recording.writer
+    writer = auto if writer == "auto" else writer
+    cls = RecorderProcess if writer == "process" else RunRecorder
     return cls(config, elevation, **kwargs)
 
 

@@ -2,8 +2,9 @@
 
 The samples are already held by the run's :class:`~riser_ros.model.run.RunResult`; they are
 handed to the recorder in blocks of :data:`BLOCK` (and before every input event, and at the
-end), so the run's process spends almost nothing per sample, and with ``recording.writer:
-process`` the encoding and writing happen in the recorder's own process.
+end). With ``recording.writer: process`` the encoding and writing happen in the recorder's own
+process; ``auto`` keeps them in a writer thread here (see
+:mod:`.recorder_process`).
 """
 
 from __future__ import annotations
@@ -38,7 +39,8 @@ class SimRecording:
         directory = directory or cfg.recording.directory
         self._cfg = cfg
         self.recorder: RunRecorder | RecorderProcess = open_run_recorder(
-            cfg, elevation, name=name or run_name("riser_sim", directory), directory=directory)
+            cfg, elevation, auto="thread", name=name or run_name("riser_sim", directory),
+            directory=directory)
         self.recorder.write_elevations(stamp_ns(0.0))
         if cfg.fatigue.enabled if fatigue is None else fatigue:
             self.recorder.count_fatigue(cfg, 0.0)

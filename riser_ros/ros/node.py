@@ -390,7 +390,7 @@ class RiserNode(Node):
             return False, f"already recording to {self._recorder.path}"
         ns = self.get_namespace()
         directory = self._cfg.recording.directory
-        self._recorder = open_run_recorder(self._cfg, self._z,
+        self._recorder = open_run_recorder(self._cfg, self._z, auto="process",
                                            name=run_name("riser_node", directory),
                                            namespace=ns if ns.endswith("/") else ns + "/",
                                            source=SOURCE_NODE, frame_id=self._params.frame_id)
