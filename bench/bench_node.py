@@ -6,14 +6,16 @@ Phase 1 runs the node at real time (realtime_factor 1, 50 Hz publishing, dt = 1 
 config) for ``--duration`` seconds. Over the first two thirds: the achieved real-time factor
 (simulated time over wall time, from /diagnostics), the publish-period jitter at a subscriber
 (p50 and p99 of |inter-arrival time - 20 ms|), the node's CPU share (utime + stime from
-/proc/<pid>/stat over wall time, in % of one core) and the node's step-time statistics. Over the
+/proc/<pid>/stat of the node and its recording process over wall time, in % of one core) and the node's step-time statistics. Over the
 last third: the latency from a current message to the first output reflecting it: the riser
 is reset to its static state under an x current (where v = 0 exactly), then a current with a
 small y component is published, and the first displacements message with v != 0 is timed.
 Phase 2 runs at realtime_factor 0 for ``--fast-duration`` seconds and reports how many times
 faster than real time the node runs with publishing on. Phase 3 measures the node's CPU share
-with recording on and off, and with live fatigue on and off (the default config, and with VIV at
-0.6 m/s), in ``--rounds`` interleaved pairs of ``--record-duration`` seconds each.
+(its recording process included) with recording on and off, with the recording in its own
+process and in a writer thread, with the events executor and the single-threaded one (recording
+off), and with live fatigue on and off (the default config, and with VIV at 0.6 m/s), in
+``--rounds`` interleaved pairs of ``--record-duration`` seconds each.
 """
 
 from __future__ import annotations
@@ -76,9 +78,21 @@ def baseline_jitter(duration: float) -> subprocess.Popen:
 
 
 def cpu_seconds(pid: int) -> float:
-    """utime + stime of a process [s] from /proc/<pid>/stat."""
+    """utime + stime of a process and of its live child processes (the recording's, with
+    recording.writer: process) [s] from /proc/<pid>/stat."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    total = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            children = (task / "children").read_text().split()
+        except OSError:
+            continue
+        for child in children:
+            try:
+                total += cpu_seconds(int(child))
+            except OSError:
+                pass            # it ended in between
+    return total
 
 
 class Probe:
@@ -224,12 +238,14 @@ def run_fast(config: Path, duration: float) -> dict:
 
 
 def cpu_on_off(config: Path, duration: float, key: str, rounds: int = 1,
-               extra: dict[str, str] | None = None) -> dict:
-    """The node's CPU share at 50 Hz, real time, with boolean parameter ``key`` true and false
-    [% of one core]: ``rounds`` interleaved pairs of runs of ``duration`` [s]; medians."""
-    runs: dict[str, list[float]] = {"true": [], "false": []}
+               extra: dict[str, str] | None = None,
+               values: tuple[str, str] = ("true", "false")) -> dict:
+    """The node's CPU share at 50 Hz, real time, with parameter ``key`` at values[0] ("on")
+    and values[1] ("off") [% of one core]: ``rounds`` interleaved pairs of runs of
+    ``duration`` [s]; medians."""
+    runs: dict[str, list[float]] = {v: [] for v in values}
     for _ in range(rounds):
-        for value in ("true", "false"):
+        for value in values:
             domain = new_domain()
             proc = start_node(domain, config, {"node.realtime_factor": "1.0",
                                                "node.publish_rate": "50.0", key: value,
@@ -247,8 +263,9 @@ def cpu_on_off(config: Path, duration: float, key: str, rounds: int = 1,
                 proc.send_signal(signal.SIGINT)
                 proc.wait(timeout=10)
             runs[value].append(100.0 * (cpu1 - cpu0) / (t1 - t0))
-    return {"on": float(np.median(runs["true"])), "off": float(np.median(runs["false"])),
-            "runs_on": runs["true"], "runs_off": runs["false"]}
+    on, off = values
+    return {"on": float(np.median(runs[on])), "off": float(np.median(runs[off])),
+            "runs_on": runs[on], "runs_off": runs[off]}
 
 
 def main(argv=None) -> int:
@@ -267,11 +284,15 @@ def main(argv=None) -> int:
     fast = run_fast(args.config, args.fast_duration)
     d, k = args.record_duration, args.rounds
     rec = cpu_on_off(args.config, d, "recording.enabled", k)
+    writer = cpu_on_off(args.config, d, "recording.writer", k, values=("process", "thread"))
+    executor = cpu_on_off(args.config, d, "node.executor", k, {"recording.enabled": "false"},
+                          values=("events", "single_threaded"))
     fat = cpu_on_off(args.config, d, "fatigue.enabled", k)
     fat_viv = cpu_on_off(args.config, d, "fatigue.enabled", k,
                          {"viv.enabled": "true", "current.speed": "0.6"})
     if args.json:
         print(json.dumps({"realtime": rt, "as_fast_as_possible": fast, "recording": rec,
+                          "recording_writer": writer, "executor": executor,
                           "fatigue": fat, "fatigue_viv": fat_viv}, indent=2))
         return 0
     print(f"real time, 50 Hz, dt = 1 ms, {args.config.name} ({rt['duration_s']:.1f} s measured)")
@@ -292,7 +313,10 @@ def main(argv=None) -> int:
     print(f"  times faster than real time    {fast['times_real_time']:.1f}")
     print(f"  displacements at a subscriber  {fast['messages_per_s_at_subscriber']:.0f} /s")
     print(f"switches at 50 Hz, real time ({d:.0f} s each, median of {k} interleaved pairs)")
-    for label, r in (("recording on / off", rec), ("live fatigue on / off", fat),
+    for label, r in (("recording on / off", rec),
+                     ("recording process / thread", writer),
+                     ("executor events / single (no rec.)", executor),
+                     ("live fatigue on / off", fat),
                      ("fatigue on / off, VIV 0.6 m/s", fat_viv)):
         print(f"  node CPU, {label:<30} {r['on']:.1f} % / {r['off']:.1f} % of one core "
               f"(x {r['on'] / r['off']:.3f})")

@@ -10,7 +10,8 @@ second of the public ``Simulator.step`` with ``solver.kernel: compiled`` and ``n
 VIV on at dt = 0.5 ms; a plain reference timed in the same run (one plane, HHT-alpha with a
 banded LU factored once, explicit drag: what a careful numpy user writes) and the model's ratio
 to it; the split of one compiled step (its pieces timed alone in compiled loops); the cost of a
-varying top tension; the time from process start to the first step, first start after install
+varying top tension; ``riser sim`` with its recording against ``--no-record``
+(the recording in its own process, and in a writer thread); the time from process start to the first step, first start after install
 (an empty Numba cache) and later starts; the peak memory. The machine is shared: read the
 ratios, timed in the same run, before the absolute figures.
 """
@@ -199,6 +200,34 @@ def tension_variation_ratio(steps: int, repeats: int) -> tuple[float, float, flo
     return ratios[0], 1e6 * statistics.median(times[0]), ratios[1]
 
 
+def sim_recording(duration: float, repeats: int, writer: str) -> tuple[float, float, float]:
+    """``riser sim`` with its recording against ``--no-record`` (Delta Flume riser, defaults,
+    ``duration`` [s] simulated), timed in alternation from the run's start to the recording
+    closed (complete on disk): (median s recorded, median s not, median ratio not/recorded)."""
+    from riser_ros.model.run import run_simulation
+    from riser_ros.recording.sim_recording import SimRecording
+    cfg = load_config(ROOT / "config" / "riser.yaml", [f"recording.writer={writer}"])
+    z = Simulator(cfg).riser.z
+    rec_s, plain_s = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(repeats):
+            t0 = time.perf_counter()
+            run_simulation(cfg, duration, live_fatigue=False)
+            plain_s.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            rec = SimRecording(cfg, z, name=f"run{k}", directory=tmp)
+            try:
+                run_simulation(cfg, duration, on_sample=rec.on_sample, on_event=rec.on_event,
+                               live_fatigue=False)     # the recording counts it, as riser sim
+            finally:
+                status = rec.close()
+            rec_s.append(time.perf_counter() - t0)
+            if status.error or status.dropped:
+                raise SystemExit(f"recording failed: {status}")
+    return (statistics.median(rec_s), statistics.median(plain_s),
+            statistics.median(p / r for p, r in zip(plain_s, rec_s)))
+
+
 START = ("import time, sys; t0 = time.perf_counter(); sys.path.insert(0, {root!r}); "
          "from riser_ros.model import Simulator, load_config; "
          "s = Simulator(load_config({cfg!r})); s.step(1); "
@@ -259,6 +288,11 @@ def main() -> None:
         print(f"\nsplit of one compiled step (Delta Flume, {n_el} elements) [us]:")
         for name, us in split(max(st * 100 // n_el, 500), n_el).items():
             print(f"  {name:>30}: {us:6.2f}")
+    for writer in ("process", "thread"):
+        rec, plain, ratio = sim_recording(60.0, rp, writer)
+        print(f"\nriser sim, 60 s simulated, recording (recording.writer = {writer}, live "
+              f"fatigue on, closed) {rec:.3f} s vs --no-record {plain:.3f} s: {ratio:.2f} x "
+              f"the speed (median of {rp} interleaved ratios)")
     ratio, plain_us, feedback = tension_variation_ratio(st, max(rp, 9))
     print(f"\nvarying top tension (100 N at 2 s, no refactor), compiled: {ratio:.3f} x the "
           f"cost of a step without ({plain_us:.1f} us); with the axial feedback {feedback:.3f} x")
