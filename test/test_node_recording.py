@@ -194,7 +194,7 @@ def test_sigkill_of_the_node_still_finishes_its_recording(tmp_path):
     """recording.writer: process (the node's default, auto): the recording's own process reads the end of
     its input when the node is killed and finishes the file: complete, metadata.yaml written,
     every sample a subscriber saw recorded but the last few the node had not yet handed over
-    (its sender writes every 5 ms)."""
+    (its sender writes each call as it comes)."""
     domain = new_domain()
     node = NodeProcess(domain, PARAMS, workdir=tmp_path)
     client = Client(domain)

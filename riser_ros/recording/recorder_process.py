@@ -52,7 +52,7 @@ _CALLS = frozenset({"write_serialized", "write_elevations", "write_outputs",
                     "write_vessel_offset", "write_scalar", "count_fatigue", "write_encoded"})
 _STATUS_EVERY = 0.05     # child: seconds between two status reports [s]
 _HEADROOM = 1024         # child: room in its writer's queue above queue_size for one call [-]
-_POLL = 0.005            # parent sender: idle poll [s]
+_IDLE = 0.05             # parent sender: longest sleep without a call to hand over [s]
 
 
 class RecordingProcessError(RuntimeError):
@@ -108,6 +108,7 @@ class RecorderProcess:
         self._frame_id = frame_id
         self._queue_size = int(queue_size)
         self._out: deque[bytes] = deque()
+        self._wake = threading.Event()   # set by a call: the sender need not poll
         self._closing = False
         self._dropped = 0
         self._offered = 0        # calls queued here [calls]
@@ -219,6 +220,7 @@ class RecorderProcess:
             return False
         self._out.append(pickle.dumps(item, protocol=pickle.HIGHEST_PROTOCOL))
         self._offered += 1
+        self._wake.set()
         return True
 
     @property
@@ -244,7 +246,10 @@ class RecorderProcess:
                     continue
                 if self._closing or not main.is_alive():
                     break
-                time.sleep(_POLL)
+                # woken by the next call; close() (maybe from a signal handler, so it takes no
+                # lock) and the main thread's end are seen within _IDLE
+                self._wake.wait(_IDLE)
+                self._wake.clear()
             _write_frame(stdin, ("close",))
             stdin.flush()
         except (OSError, ValueError) as exc:     # the child is gone: say so, drop the rest
