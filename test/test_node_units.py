@@ -177,7 +177,7 @@ def test_output_layout_and_round_trip():
     assert [(d.label, d.size, d.stride) for d in msg.layout.dim] == [("node", 4, 12),
                                                                      ("u_v_w", 3, 3)]
     np.testing.assert_array_equal(m.to_array(msg), a)
-    t = m.fill_columns(m.multiarray(4, 2, m.TENSION_LABEL), np.ones(4), np.zeros(4))
+    t = m.fill(m.multiarray(4, 2, m.TENSION_LABEL), np.column_stack([np.ones(4), np.zeros(4)]))
     np.testing.assert_array_equal(m.to_array(t), np.column_stack([np.ones(4), np.zeros(4)]))
 
 
@@ -230,10 +230,12 @@ def test_current_vector():
 
 
 def test_marker_points_follow_the_displacement():
+    """The reference marker that the CDR encoder is checked against (test_recording_cdr)."""
+    import ros_marker_reference as ref
     z = np.linspace(0.0, 10.0, 3)
-    mk = m.riser_marker("riser", z, 0.028)
+    mk = ref.riser_marker("riser", z, 0.028)
     assert mk.scale.x == pytest.approx(10.0 / 300)
-    m.update_marker(mk, z, np.array([[0, 0, 0], [0.1, -0.2, 0.01], [0, 0, 0.02]]), 10.0)
+    ref.update_marker(mk, z, np.array([[0, 0, 0], [0.1, -0.2, 0.01], [0, 0, 0.02]]), 10.0)
     pts = np.array([(p.x, p.y, p.z) for p in mk.points])
     np.testing.assert_allclose(pts, [(0, 0, 0), (1.0, -2.0, 5.1), (0, 0, 10.2)], atol=1e-12)
 

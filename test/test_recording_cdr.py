@@ -2,8 +2,8 @@
 
 Encoders: for every message type the package writes offline (Float64MultiArray, Float64,
 Vector3Stamped, rosgraph_msgs/Clock, visualization_msgs/Marker), the bytes equal
-``rclpy.serialization.serialize_message`` of the same message built the way the node builds
-it (ros/messages.py), for several values. rclpy does not initialise the alignment padding
+``rclpy.serialization.serialize_message`` of the same message built from rclpy's message
+classes (the marker by test/ros_marker_reference.py), for several values. rclpy does not initialise the alignment padding
 (its bytes there are whatever the allocator left), so rclpy serializes every message in two
 subprocesses whose allocator fills fresh and freed memory differently (glibc's
 ``malloc.perturb`` tunable, with the thread cache off): the bytes the two runs agree on are rclpy's, the ones they disagree on
@@ -65,6 +65,7 @@ def rclpy_messages() -> list:
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64
 
+    import ros_marker_reference as ref
     from riser_ros.ros import messages as m
     out = []
     for k, (name, shape) in enumerate(ARRAYS):
@@ -85,8 +86,8 @@ def rclpy_messages() -> list:
         out.append(c)
     for k, (_, frame, scale, stamp) in enumerate(MARKERS):
         cfg, z, d = _marker_case(k)
-        mk = m.riser_marker(frame, z, cfg.riser.outer_diameter)
-        m.update_marker(mk, z, d, scale)
+        mk = ref.riser_marker(frame, z, cfg.riser.outer_diameter)
+        ref.update_marker(mk, z, d, scale)
         mk.header.stamp.sec, mk.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
         out.append(mk)
     return out

@@ -15,8 +15,8 @@ points, the flow's change of the matrices as a load, ``flow_change_force``), and
 at which a ramp ends or the flow's matrices are due for a rebuild back to Python; with hooks
 (which hear every change of the inputs) the ramp ticks in Python before every step and the
 kernel does one step at a time. ``rp`` (ramps) = [current on, flow on, (1 - af) dt, current
-t0, t1, flow t0, t1, Q0, Q1, A_i, U_b, rebuild threshold, m_i, a1, (1 - af) dt, ((1 - af)
-dt)^2 / 2] [-, -, s, s, s, s, s, m^3/s, m^3/s, m^2, m/s, m/s, kg/m, s, s, s^2].
+t0, t1, flow t0, t1, Q0, Q1, A_i, U_b, rebuild threshold, m_i, a1, ((1 - af) dt)^2 / 2]
+[-, -, s, s, s, s, s, m^3/s, m^3/s, m^2, m/s, m/s, kg/m, s, s^2].
 
 Packed numbers (float64 vectors, by index): ``al`` = [alpha_m, (1 - af) dt, dt, dt^2 (1/2 -
 beta), dt^2 beta, dt (1 - gamma), dt gamma]; ``tp`` (tension) = [T_mean, dT, omega, T_b, tau,
@@ -173,12 +173,12 @@ class CompiledStep:
         ``ramped``) and the constant loads it starts each step from."""
         sim = self.sim
         op = sim.op
-        rp = np.zeros(16)
+        rp = np.zeros(15)
         if not ramped:
             return rp, _E2, _E2, op.f_const
         nn = sim.riser.n_nodes
         tau = (1.0 - sim.params.alpha_f) * sim.dt
-        rp[2], rp[14], rp[15] = tau, tau, 0.5 * tau**2
+        rp[2], rp[14] = tau, 0.5 * tau**2
         c_start = c_delta = _E2
         cur = sim._ramps.get("current")
         if cur is not None:
@@ -251,11 +251,12 @@ class CompiledStep:
         """Advance by n steps (the caller checks the state is finite)."""
         sim = self.sim
         left = int(n)
+        tick = False    # the next step ends a ramp or rebuilds the flow's matrices
         while left > 0:
             ramped = False
             if sim._ramps:
-                if sim._hooks.before:
-                    sim._tick_ramps()    # the hooks hear every change: one step per call
+                if sim._hooks.before or tick:
+                    sim._tick_ramps()    # hooks hear every change; an end is Python's: one step
                     k = 1
                 else:
                     ramped, k = True, left
@@ -269,32 +270,18 @@ class CompiledStep:
                 viv.set_kernel_counters(args[_VS])
             if scale_changed:
                 sim._version += 1
-            if ramped:
-                if done:
-                    self._ramps_reached()
-                if status == 2:        # a ramp's end or a rebuild: this step as numpy does
-                    sim._tick_ramps()
-                    args, _, _ = self._args(1)
-                    done, _, _ = run_steps(*args)
-                    sim.step_count += done
-                    left -= done
+            tick = ramped and status == 2
+            if ramped and done:
+                self._ramps_reached()
             elif status == 1 and ten is not None:
                 ten.refactor_now(sim)
 
     def _ramps_reached(self) -> None:
-        """The simulator's inputs as the kernel's ramps left them: those of the last step
-        done (the current at its mid-step time, the flow rate and its load correction)."""
+        """The simulator's inputs as the kernel's ramps left them: those of the last step done
+        (its t_mid, as _tick_ramps and the kernel compute it)."""
         sim = self.sim
-        # the last step's t_mid, as _tick_ramps and the kernel compute it
-        t_mid = (sim._time0 + (sim.step_count - 1) * sim.dt) + (1.0 - sim.params.alpha_f) * sim.dt
-        cur = sim._ramps.get("current")
-        if cur is not None:
-            sim._ramp_s = min(max((t_mid - cur.t0) / (cur.t1 - cur.t0), 0.0), 1.0)
-            sim._show(cur.value(t_mid))
-        flow = sim._ramps.get("flow")
-        if flow is not None:
-            sim._flow_rate = float(flow.value(t_mid))
-            sim._flow_ramp_correction()      # (no hooks to tell: the kernel ramps without)
+        t_last = sim._time0 + (sim.step_count - 1) * sim.dt
+        sim._ramp_inputs(t_last + (1.0 - sim.params.alpha_f) * sim.dt)
 
     def compile(self, out=None) -> float:
         """Compile the kernel for this simulator's terms (a call of zero steps), printing to

@@ -165,6 +165,13 @@ class FatigueMonitor:
         if len(self._block) >= _MAX_BLOCK:
             self._flush()
 
+    def sample(self, time: float, wall_tension: np.ndarray,
+               moments: np.ndarray) -> FatigueState | None:
+        """:meth:`add` one output sample of simulated time ``time`` [s]; the update when one is
+        due then, else None."""
+        self.add(wall_tension, moments)
+        return self.update(time) if self.due(time) else None
+
     def due(self, time: float) -> bool:
         """Whether an update is due at simulated time ``time`` [s]."""
         return time >= self._next - _TIME_SLACK

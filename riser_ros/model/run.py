@@ -133,9 +133,9 @@ def run_simulation(cfg: Config, duration: float, events: list[InputEvent] = (),
         out.current[i] = sim.current
         out.flow_rate[i] = sim.flow_rate
         if monitor is not None:
-            monitor.add(out.tension[i, :, 1], out.bending_moment[i])
-            if monitor.due(sim.time):
-                out.fatigue[i] = monitor.update(sim.time)
+            state = monitor.sample(sim.time, out.tension[i, :, 1], out.bending_moment[i])
+            if state is not None:
+                out.fatigue[i] = state
         if on_sample is not None:
             on_sample(sim, out, i)
 

@@ -580,21 +580,8 @@ class Simulator:
         t_mid = self.time + (1.0 - self.params.alpha_f) * self.dt
         ending = any(t_mid >= ramp.t1 for ramp in self._ramps.values())
         before = self._consistent_acceleration() if ending else None
-        done = []
-        for name, ramp in self._ramps.items():
-            if name == "current":
-                self._ramp_s = min(max((t_mid - ramp.t0) / (ramp.t1 - ramp.t0), 0.0), 1.0)
-                self._show(ramp.value(t_mid))
-            else:
-                self._flow_rate = float(ramp.value(t_mid))
-                span = abs(self.riser.props.flow_speed(ramp.end - ramp.start))
-                if abs(self.riser.props.flow_speed(self._flow_rate) - self._built_flow_speed) \
-                        > FLOW_REBUILD * span:
-                    self._build()
-                self._flow_ramp_correction()
-                self._notify(_FLOW)
-            if t_mid >= ramp.t1:
-                done.append(name)
+        self._ramp_inputs(t_mid)
+        done = [name for name, ramp in self._ramps.items() if t_mid >= ramp.t1]
         for name in done:
             ramp = self._ramps.pop(name)
             if name == "current":
@@ -608,6 +595,23 @@ class Simulator:
                 self._notify(_FLOW)
         if before is not None:
             self._add_acceleration_jump(before)
+
+    def _ramp_inputs(self, t_mid: float) -> None:
+        """The ramped inputs at ``t_mid`` [s] (a step's t_{n+1-af}): the current shown, the
+        flow rate with its load correction (the matrices rebuilt when it has moved by
+        FLOW_REBUILD of the ramp's speed change); the hooks are told."""
+        for name, ramp in self._ramps.items():
+            if name == "current":
+                self._ramp_s = min(max((t_mid - ramp.t0) / (ramp.t1 - ramp.t0), 0.0), 1.0)
+                self._show(ramp.value(t_mid))
+            else:
+                self._flow_rate = float(ramp.value(t_mid))
+                span = abs(self.riser.props.flow_speed(ramp.end - ramp.start))
+                if abs(self.riser.props.flow_speed(self._flow_rate) - self._built_flow_speed) \
+                        > FLOW_REBUILD * span:
+                    self._build()
+                self._flow_ramp_correction()
+                self._notify(_FLOW)
 
     @property
     def kernel(self) -> str:

@@ -277,7 +277,7 @@ def run_steps(n_steps, time0, count0, dims, flags, al, buf, a_prev,
             # the flow terms' change since the matrices were built, at the predicted state
             # of t_{n+1-af}: -(ck K_g(1) (u* + a1 v*) + cg G(1) v*) (dynamic_system's
             # flow_change_force), into the transverse rows of both planes
-            tau, ht2, a1 = rp[14], rp[15], rp[13]
+            tau, ht2, a1 = rp[2], rp[14], rp[13]
             for p in range(2):
                 for i in range(nt):
                     u_, v_, a_ = buf[p, i], buf[p, n + i], buf[p, 2 * n + i]

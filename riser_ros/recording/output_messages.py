@@ -14,7 +14,13 @@ import numpy as np
 from . import run_format as rf
 from .cdr import MarkerEncoder, encode_clock, encode_multiarray
 
-__all__ = ["OutputEncoder"]
+__all__ = ["OutputEncoder", "messages_of_outputs"]
+
+
+def messages_of_outputs(with_clock: bool, with_fatigue: bool) -> int:
+    """Messages :meth:`OutputEncoder.encode` makes of one sample [-]: displacements,
+    moments, tension and the marker, with /clock and the fatigue update when given."""
+    return 4 + int(with_clock) + int(with_fatigue)
 
 
 class OutputEncoder:

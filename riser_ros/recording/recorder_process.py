@@ -41,7 +41,8 @@ import numpy as np
 
 from ..model.config import Config
 from .run_format import SOURCE_OFFLINE
-from .run_recorder import SIM_EPOCH_NS, RunRecorder, messages_of_outputs, run_name
+from .output_messages import messages_of_outputs
+from .run_recorder import SIM_EPOCH_NS, RunRecorder, run_name
 from .status import RecorderStatus
 
 __all__ = ["RecorderProcess", "open_run_recorder"]

@@ -25,13 +25,13 @@ from .. import __version__
 from ..model.config import Config, dump_yaml
 from ..model.fatigue_monitor import FatigueMonitor
 from . import run_format as rf
-from .cdr import encode_clock, encode_float64, encode_multiarray, encode_vector3_stamped
+from .cdr import encode_clock, encode_float64, encode_vector3_stamped
 from .output_messages import OutputEncoder
 from .recorder import Recorder, RecorderStatus
 from .run_format import SOURCE_NODE, SOURCE_OFFLINE
 
 __all__ = ["SIM_EPOCH_NS", "SOURCE_OFFLINE", "SOURCE_NODE", "run_name", "stamp_ns",
-           "RunRecorder", "RunArrays", "record_arrays", "messages_of_outputs"]
+           "RunRecorder", "RunArrays", "record_arrays"]
 
 #: Log time of simulated time zero in offline runs [ns] (the Unix epoch: sim time reads as is).
 SIM_EPOCH_NS = 0
@@ -62,12 +62,6 @@ def run_name(prefix: str = "riser", directory: str | Path | None = None) -> str:
         except FileExistsError:
             name = f"{base}_{k}"
     raise OSError(f"no free run name {base}_N in {parent} after {_MAX_NAME_TRIES} tries")
-
-
-def messages_of_outputs(with_clock: bool, with_fatigue: bool) -> int:
-    """Messages one :meth:`RunRecorder.write_outputs` records [-]: displacements, moments,
-    tension and the marker, with /clock and the fatigue update when given."""
-    return 4 + int(with_clock) + int(with_fatigue)
 
 
 def stamp_ns(seconds: float) -> int:
@@ -117,7 +111,6 @@ class RunRecorder:
         for t in rf.TOPICS:
             self.recorder.add_topic(self.topic(t.name), t.type_name, t.qos)
         self._encoder = OutputEncoder(self._elevation, config.riser.outer_diameter, frame_id)
-        self._labels = {t.name: t.labels for t in rf.TOPICS}
         self._monitor: FatigueMonitor | None = None
 
     @property
@@ -164,8 +157,7 @@ class RunRecorder:
         return self.recorder.write(self.topic(topic), data, int(log_time_ns))
 
     def _array(self, topic: str, values: np.ndarray, log_time_ns: int) -> None:
-        self.write_serialized(topic, encode_multiarray(values, self._labels[topic]),
-                              log_time_ns)
+        self.write_serialized(topic, self._encoder.array(topic, values), log_time_ns)
 
     def write_elevations(self, log_time_ns: int) -> None:
         """The node_elevations message (n,) [m], once at the start."""
@@ -209,11 +201,9 @@ class RunRecorder:
         ok = True
         monitor = self._monitor
         for k in range(len(log_time_ns)):
-            fatigue = None
-            if monitor is not None:
-                monitor.add(wall[k], moments[k])
-                if monitor.due(float(time_s[k])):
-                    fatigue = monitor.update(float(time_s[k])).as_array()
+            state = None if monitor is None else monitor.sample(float(time_s[k]), wall[k],
+                                                                moments[k])
+            fatigue = None if state is None else state.as_array()
             ok &= self.write_outputs(int(log_time_ns[k]), displacement[k], moments[k],
                                      effective[k], wall[k],
                                      sim_time_ns=None if sim_time_ns is None

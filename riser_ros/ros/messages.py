@@ -1,6 +1,7 @@
-"""Message <-> array conversion for the node: Float64MultiArray layouts, inputs, the marker.
+"""Message <-> array conversion for the node: Float64MultiArray layouts and inputs (the
+outputs are published as recording.output_messages encodes them).
 
-Layouts, labels and the marker's fixed fields are the run format's
+Layouts and labels are the run format's
 (:mod:`riser_ros.recording.run_format`): ``dim[0]`` is the outer dimension (label "node",
 size n_nodes, stride = total size), ``dim[1]`` the inner one (size = stride = the number of
 columns), ``data_offset`` 0, so a consumer reshapes without knowing the code.
@@ -15,14 +16,13 @@ from __future__ import annotations
 import array
 
 import numpy as np
-from geometry_msgs.msg import Point, Vector3Stamped
+from geometry_msgs.msg import Vector3Stamped
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
-from visualization_msgs.msg import Marker
 
 from ..recording import inputs
 from ..recording.inputs import RejectedInput  # noqa: F401 (raised by the checks)
 from ..recording.run_format import (DISPLACEMENT_LABEL, FATIGUE_LABEL,  # noqa: F401
-                                    MOMENT_LABEL, NODE_LABEL, PROFILE_LABEL, RISER_MARKER, TENSION_LABEL, marker_width)
+                                    MOMENT_LABEL, NODE_LABEL, PROFILE_LABEL, TENSION_LABEL)
 
 
 def layout_dims(n_rows: int, n_cols: int | None, col_label: str = "") -> list:
@@ -78,39 +78,9 @@ def current_profile(msg: Float64MultiArray) -> np.ndarray:
     return inputs.current_profile(*input_fields("current_profile", msg))
 
 
-def riser_marker(frame_id: str, z: np.ndarray, outer_diameter: float) -> Marker:
-    """The riser marker (LINE_STRIP, run_format.RISER_MARKER) for node elevations ``z`` (n,)
-    [m]; update its points with :func:`update_marker`. Line width: :func:`marker_width`."""
-    f = RISER_MARKER
-    m = Marker()
-    m.header.frame_id = frame_id
-    m.ns, m.id, m.type, m.action = f["ns"], f["id"], f["type"], f["action"]
-    o = m.pose.orientation
-    o.x, o.y, o.z, o.w = f["orientation"]
-    length = float(z[-1] - z[0]) if len(z) > 1 else 1.0
-    m.scale.x = marker_width(length, outer_diameter)
-    m.color.r, m.color.g, m.color.b, m.color.a = f["color"]
-    m.points = [Point(x=0.0, y=0.0, z=float(zi)) for zi in z]
-    return m
-
-
-def update_marker(m: Marker, z: np.ndarray, displacement: np.ndarray, scale: float) -> None:
-    """Set the marker points to (s u, s v, z + s w) [m] for displacements (n, 3) [m]."""
-    d = displacement * scale
-    for p, zi, (u, v, w) in zip(m.points, z, d.tolist()):
-        p.x = u
-        p.y = v
-        p.z = float(zi) + w
-
-
 def all_finite(values: np.ndarray) -> bool:
     """True if every entry of ``values`` is finite."""
     return bool(np.isfinite(values).all())
-
-
-def fill_columns(msg: Float64MultiArray, *columns: np.ndarray) -> Float64MultiArray:
-    """Fill an (n, k) layout from k columns of shape (n,), row-major."""
-    return fill(msg, np.column_stack(columns))
 
 
 def apply_input(sim, topic: str, msg, band: tuple[float, float] | None = None,

@@ -254,11 +254,11 @@ class RiserNode(Node):
         """Feed the live fatigue count this sample; its update (n, 3) when one is due."""
         if self._fatigue is None:
             return None
-        self._fatigue.add(wall, moments)
-        if not self._fatigue.due(self._sim.time):
+        state = self._fatigue.sample(self._sim.time, wall, moments)
+        if state is None:
             return None
-        self._fatigue_state = self._fatigue.update(self._sim.time)
-        return self._fatigue_state.as_array()
+        self._fatigue_state = state
+        return state.as_array()
 
     def _on_diagnostics(self) -> None:
         now_wall = time.monotonic()
