@@ -1,10 +1,10 @@
-"""Plot the one-degree-of-freedom VIV comparison (amplitude and frequency ratio against U_r,
-both wake models, m* = 2.4 and 10) with the targets of test/data/viv_free_vibration_targets.csv.
+"""Plot the one-degree-of-freedom VIV harness (amplitude and frequency ratio against U_r, both
+wake models, m* = 2.4 and 10) beside Govardhan & Williamson's lower-branch frequency and the
+Strouhal law: documented figures, not targets (docs/physics.md §10).
 
     python docs/plot_viv_single_dof.py        # writes docs/viv_single_dof.png and prints the table
 
-Not yet part of ``make docs`` (docs/make_figures.py); the package is imported from this
-checkout.
+Part of ``make docs``; the package is imported from this checkout.
 """
 
 from __future__ import annotations
@@ -43,9 +43,6 @@ def main() -> int:
                              label=f"G&W 2000 f*_lower = {gw:.3f}")
         axes[1, col].plot(ur, 0.2 * ur, color="0.6", lw=1, label="Strouhal f = 0.2 U / D")
         axes[1, col].set_ylim(0, 3.5)
-        if ms == 2.4:
-            axes[0, col].axhline(1.0, color="k", ls="--", lw=1, label="A* ~ 1 (target)")
-            axes[0, col].axvspan(10, 12, color="0.9", label="sync end 10-12 (target)")
         axes[0, col].set_title(f"m* = {ms:g}, m* zeta = 0.013")
         axes[1, col].set_xlabel("U_r = U / (f_n D) [-]")
         axes[0, col].legend(fontsize=7)

@@ -1,10 +1,13 @@
 """The compiled step kernel (solver.kernel: compiled) against the numpy step, the reference.
 
-Both kernels run 10 s of simulated time on every feature combination (VIV on/off with and
-without drag amplification, band and profile currents, current and flow ramps, a moving top
-with its offset ramp, current and flow ramps together (ramped inside the kernel when no
-hook runs, one step per call otherwise), a varying top tension with and without the axial feedback, internal flow
-so that S is not symmetric and the banded LU path runs) and must agree.
+Both kernels run 10 s of simulated time (the synchronisation model's cases 2 s, see
+SYNCHRONISATION_SECONDS) on every feature combination (the wake oscillator
+with and without drag amplification, the synchronisation model with its coefficient sets, a C_v
+table and both drag amplifications, band and profile currents, current and flow ramps, a
+moving top with its offset ramp, current and flow ramps together (ramped inside the kernel when
+no hook runs, one step per call otherwise), a varying top tension with and without the axial
+feedback, the top spring with and without it, internal flow so that S is not symmetric and the
+banded LU path runs) and must agree.
 
 Tolerances. The two kernels sum the right-hand side in different orders, so they differ by
 rounding from the first step on. The right-hand side B [u; v; a] + F cancels terms of the size
@@ -33,28 +36,60 @@ from riser_ros.model.banded_kernel import cholesky_solve_b3, factor, lu_solve
 ROOT = Path(__file__).resolve().parent.parent
 EPS = np.finfo(float).eps
 
+#: the cases of the plain riser: config/riser.yaml without VIV and its top spring
+PLAIN = ["viv.enabled=false", "riser.top_spring=0.0"]
+FACCHINETTI = ["riser.top_spring=0.0", "viv.enabled=true", "viv.model=facchinetti",
+               "viv.drag_amplification=none", "solver.dt=0.0005"]
+
 CASES = {
-    "rest": ([], "rest", None),
-    "viv": (["viv.enabled=true", "solver.dt=0.0005"], "static", None),
-    "viv_amplification": (["viv.enabled=true", "viv.drag_amplification=true",
-                           "viv.rms_window=1.0", "solver.dt=0.0005"], "static", None),
-    "profile": (["current.profile=[0.0,0.2,0.0,6.0,0.5,0.1,13.12,0.1,0.3]"], "rest", None),
-    "top_motion": (["top.motion_amplitude=0.05", "top.motion_period=1.5", "top.offset_x=0.1"],
-                   "static", None),
-    "tension": (["riser.tension_amplitude=300.0", "riser.tension_period=1.0"], "rest", None),
-    "tension_feedback": (["riser.tension_amplitude=100.0", "riser.tension_period=1.0",
-                          "riser.axial_tension_feedback=true"], "rest", None),
-    "flow_ramp": (["flow.rate=0.0001"], "static",
+    "rest": (PLAIN, "rest", None),
+    "viv": (FACCHINETTI, "static", None),
+    "viv_amplification": (FACCHINETTI + ["viv.drag_amplification=vandiver",
+                                         "viv.rms_window=1.0"], "static", None),
+    "profile": (PLAIN + ["current.profile=[0.0,0.2,0.0,6.0,0.5,0.1,13.12,0.1,0.3]"], "rest",
+                None),
+    "top_motion": (PLAIN + ["top.motion_amplitude=0.05", "top.motion_period=1.5",
+                            "top.offset_x=0.1"], "static", None),
+    "tension": (PLAIN + ["riser.tension_amplitude=300.0", "riser.tension_period=1.0"], "rest",
+                None),
+    "tension_feedback": (PLAIN + ["riser.tension_amplitude=100.0", "riser.tension_period=1.0",
+                                  "riser.axial_tension_feedback=true"], "rest", None),
+    "flow_ramp": (PLAIN + ["flow.rate=0.0001"], "static",
                   lambda s: s.set_flow_rate(0.0002, ramp_time=3.0)),
-    "current_ramp": ([], "static", lambda s: s.set_current((0.3, 0.2), ramp_time=2.0)),
-    "current_and_flow_ramps": (["flow.rate=0.0001"], "static",
+    "current_ramp": (PLAIN, "static", lambda s: s.set_current((0.3, 0.2), ramp_time=2.0)),
+    "current_and_flow_ramps": (PLAIN + ["flow.rate=0.0001"], "static",
                                lambda s: (s.set_flow_rate(0.0002, ramp_time=3.0),
                                           s.set_current((0.3, -0.1), ramp_time=1.5))),
-    "current_ramp_viv": (["viv.enabled=true", "solver.dt=0.0005"], "static",
+    "current_ramp_viv": (FACCHINETTI, "static",
                          lambda s: s.set_current((0.3, 0.2), ramp_time=2.0)),
-    "offset_ramp_profile": (["current.profile=[0.0,0.4,0.0,13.12,0.1,0.1]"], "static",
+    "offset_ramp_profile": (PLAIN + ["current.profile=[0.0,0.4,0.0,13.12,0.1,0.1]"], "static",
                             lambda s: s.set_top_offset(0.2, -0.1, ramp_time=2.0)),
+    # the default riser: the synchronisation model (ulveseter2019, in-line and higher
+    # harmonic) with the top spring
+    "synchronisation": ([], "static", None),
+    "synchronisation_table_chaplin": (["viv.coefficients=thorsen2016",
+                                       "viv.drag_amplification=chaplin"], "static", None),
+    "synchronisation_generic_vandiver": (["viv.coefficients=generic",
+                                          "viv.drag_amplification=vandiver",
+                                          "current.direction=30.0"], "static", None),
+    "synchronisation_current_ramp": ([], "static",
+                                     lambda s: s.set_current((0.3, 0.2), ramp_time=2.0)),
+    "spring": (["viv.enabled=false", "current.speed=0.9"], "static", None),
+    "spring_feedback": (["viv.enabled=false", "current.speed=0.9",
+                         "riser.axial_tension_feedback=true"], "static", None),
 }
+
+#: The synchronisation model's cases run 2 s, not 10 s: its response grows from the seeded
+#: phases and is sensitive to its start, so the rounding the two kernels differ by (the
+#: structure's sums in different orders) grows with it (over 10 s it reached 2.5e-11 in the
+#: displacements of the default case and 1.9e-10 with a current ramp, as two roundings of the
+#: same unstable run do). Over 2 s the positions hold the bounds of every case. Its force,
+#: proportional to U_n^2 of the relative flow, carries the velocities' rounding floor (about
+#: 2 x 5e3 eps |u| / (dt U) ~ 1e-9 of it), and cos(phi) the phases' drift; measured over the
+#: four cases: displacements <= 2e-12, moments <= 7.3e-12, cos(phi) <= 7.6e-11, the force
+#: <= 8.7e-11; regression bounds below.
+SYNCHRONISATION_SECONDS = 2.0
+SYNCHRONISATION_BOUNDS = {"wake_variable": 5e-10, "lift_force": 5e-10}
 
 POSITIONS = ("u", "displacements", "stress", "effective_tension", "wake_variable", "lift_force")
 
@@ -69,7 +104,7 @@ def _outputs(sim: Simulator) -> dict[str, np.ndarray]:
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_kernels_agree_over_10_s(case):
+def test_kernels_agree(case):
     over, start, action = CASES[case]
     cfg = load_config(ROOT / "config" / "riser.yaml", over)
     compiled = Simulator(cfg, start=start)
@@ -79,7 +114,8 @@ def test_kernels_agree_over_10_s(case):
         action(compiled)
         action(numpy_)
     dt = cfg.solver.dt
-    steps = int(round(10.0 / dt))
+    seconds = SYNCHRONISATION_SECONDS if case.startswith("synchronisation") else 10.0
+    steps = int(round(seconds / dt))
     err: dict[str, float] = {}
     peak: dict[str, float] = {}
     for _ in range(50):   # outputs compared every 0.2 s
@@ -89,11 +125,13 @@ def test_kernels_agree_over_10_s(case):
         for key in a:
             err[key] = max(err.get(key, 0.0), float(np.abs(a[key] - b[key]).max()))
             peak[key] = max(peak.get(key, 0.0), float(np.abs(b[key]).max()))
-    assert compiled.time == pytest.approx(10.0) and compiled.step_count == numpy_.step_count
+    assert compiled.time == pytest.approx(seconds) and compiled.step_count == numpy_.step_count
     u_max = peak["u"]
-    for key in POSITIONS:
-        assert err[key] <= 1e-11 * peak[key], (key, err[key] / max(peak[key], 1e-300))
-    assert err["bending_moments"] <= 5e-11 * peak["bending_moments"]
+    bounds = {**dict.fromkeys(POSITIONS, 1e-11), "bending_moments": 5e-11}
+    if case.startswith("synchronisation"):
+        bounds.update(SYNCHRONISATION_BOUNDS)
+    for key, bound in bounds.items():
+        assert err[key] <= bound * peak[key], (key, err[key] / max(peak[key], 1e-300))
     for key in ("v", "velocities"):
         assert err[key] <= 1e-12 * peak[key] + 5e3 * EPS * u_max / dt, key
     assert err["a"] <= 1e-12 * peak["a"] + 1e4 * EPS * u_max / dt**2
@@ -102,7 +140,7 @@ def test_kernels_agree_over_10_s(case):
 def test_the_refactor_of_a_large_tension_variation_is_taken():
     """A tension amplitude beyond the refactor threshold makes the kernel return to Python
     for the refactor: both kernels refactor equally often and stay together."""
-    over = ["riser.tension_amplitude=600.0", "riser.tension_period=0.5"]
+    over = PLAIN + ["riser.tension_amplitude=600.0", "riser.tension_period=0.5"]
     cfg = load_config(ROOT / "config" / "riser.yaml", over)
     sims = [Simulator(cfg, start="rest"),
             Simulator(cfg.replace(**{"solver.kernel": "numpy"}), start="rest")]

@@ -1,6 +1,9 @@
-"""VIV on the finite-element riser (docs/physics.md §10, §8): frequencies and modes against the
-natural modes, bounded response, still water, time-step convergence, reproducibility,
-rotation of the lift with the current, the time-step guard and drag amplification.
+"""The Facchinetti wake oscillator (``viv.model: facchinetti``) on the finite-element riser
+(docs/physics.md §10, §8): frequencies and modes against the natural modes, bounded response,
+still water, time-step convergence, reproducibility, rotation of the lift with the current,
+the time-step guard and drag amplification. The riser is config/riser.yaml with a constant
+top tension (no top spring); the synchronisation model has its own tests
+(test_viv_synchronisation.py).
 
 Mesh and length of run: 40 elements (the response modes here are <= 8, four or more elements
 per half wave), dt = T_s / 200 at the largest speed, 20-30 s of simulated time with the first
@@ -30,8 +33,12 @@ def shedding_dt(speed: float, per_period: int = 200) -> float:
     return D / (ST * speed) / per_period
 
 
+#: the wake oscillator on config/riser.yaml at a constant top tension
+FACCHINETTI = ("viv.model=facchinetti", "viv.drag_amplification=none", "riser.top_spring=0.0")
+
+
 def make_sim(speed: float, *extra: str, dt: float | None = None) -> Simulator:
-    cfg = load_config(CONFIG, [f"solver.n_elements={N_EL}", "viv.enabled=true",
+    cfg = load_config(CONFIG, [*FACCHINETTI, f"solver.n_elements={N_EL}", "viv.enabled=true",
                                f"current.speed={speed}",
                                f"solver.dt={dt or shedding_dt(speed)}", *extra])
     return Simulator(cfg)
@@ -133,8 +140,8 @@ def test_reproducible_and_seed_changes_only_the_transient():
 
 def test_no_lift_reproduces_the_plain_solver_bit_for_bit():
     """With C_L0 = 0 the VIV loop is the plain drag loop: identical states."""
-    cfg = load_config(CONFIG, [f"solver.n_elements={N_EL}", f"solver.dt={shedding_dt(0.5)}",
-                               "current.speed=0.5"])
+    cfg = load_config(CONFIG, [*FACCHINETTI, "viv.enabled=false", f"solver.n_elements={N_EL}",
+                               f"solver.dt={shedding_dt(0.5)}", "current.speed=0.5"])
     plain = Simulator(cfg)
     viv = Simulator(cfg.replace(**{"viv.enabled": True, "viv.lift_coefficient": 0.0}))
     plain.set_current_speed(0.5, 30.0)
@@ -189,7 +196,8 @@ def test_drag_amplification():
     speed = 0.5
     means, sims = {}, {}
     for amp in (False, True):
-        sim = make_sim(speed, "current.z_max=-1", f"viv.drag_amplification={str(amp).lower()}",
+        sim = make_sim(speed, "current.z_max=-1",
+                       f"viv.drag_amplification={'vandiver' if amp else 'none'}",
                        "viv.rms_window=3.0")
         sim.advance(12.0)
         disp, _ = record(sim, 6.0, every=0.01)

@@ -40,6 +40,8 @@ import scipy.sparse as sp
 from .dynamic_system import FLOW_REBUILD
 from .integrator import csr_triple
 from .step_kernel import run_steps
+from .synchronisation_coupling import COUPLING_ROWS, SynchronisationCoupling
+from .synchronisation_model import N_ROWS
 from .tension_variation import TensionVariation
 from .top_motion import TopMotion
 from .viv_coupling import VivCoupling
@@ -56,6 +58,9 @@ _E1 = np.zeros(0)
 _CSR0 = (np.zeros(2, np.int64), np.zeros(0, np.uint32), np.zeros(0))
 #: the position of vs among run_steps' arguments
 _VS = list(inspect.signature(run_steps.py_func).parameters).index("vs")
+#: the synchronisation terms when it is off: empty arrays of the kernel's types
+_SYNC_OFF = (np.zeros((N_ROWS, 0)), np.zeros((COUPLING_ROWS, 0)), np.zeros(14), np.zeros(3),
+             np.zeros(1), np.zeros(1))
 
 
 def point_stencil(interp: sp.csr_matrix, weight: np.ndarray
@@ -81,7 +86,8 @@ def point_stencil(interp: sp.csr_matrix, weight: np.ndarray
 def unsupported_hooks(sim: "Simulator") -> list[str]:
     """Names of the simulator's hooks without a compiled piece (empty: the kernel can run)."""
     return [type(h).__name__ for h in sim.hooks
-            if type(h) not in (TensionVariation, VivCoupling, TopMotion)]
+            if type(h) not in (TensionVariation, VivCoupling, TopMotion,
+                               SynchronisationCoupling)]
 
 
 def _kernel_sources() -> list[str]:
@@ -129,7 +135,7 @@ class CompiledStep:
 
     def _tension_terms(self, hook: TensionVariation | None):
         if hook is None:
-            return np.zeros(10), _CSR0, self._fb_dummy()
+            return np.zeros(12), _CSR0, self._fb_dummy()
         tp, matrices = hook.kernel_terms(self.sim)
         if matrices is None:
             return tp, self._kg, self._fb_dummy()
@@ -213,7 +219,7 @@ class CompiledStep:
         q = sim._quad
         if getattr(self, "_interp_src", None) is not q:
             self._interp_src, self._interp = q, point_stencil(q.interp, q.weight)
-        ten = viv = top = None
+        ten = viv = top = sync = None
         for h in sim.hooks:
             if type(h) is TensionVariation:
                 ten = h
@@ -221,11 +227,13 @@ class CompiledStep:
                 viv = h
             elif type(h) is TopMotion:
                 top = h
+            elif type(h) is SynchronisationCoupling:
+                sync = h
         extra = sim._extra
         dof = op.dof_force
         has_hooks = bool(sim._hooks.before)
         flags = np.array([extra is not None, dof is not None, has_hooks, ten is not None,
-                          viv is not None, top is not None], np.int64)
+                          viv is not None, top is not None, sync is not None], np.int64)
         um = op.update_matrix
         al = np.array([op.params.alpha_m, op.predict, sim.dt, um[0, 2], um[0, 3], um[1, 2],
                        um[1, 3]])
@@ -241,10 +249,11 @@ class CompiledStep:
                 *self._interp, *pts, bands, *pf, f_init,
                 np.zeros((2, op.n)) if dof is None else dof, kind, fac, piv, kl, ku,
                 tp, *kg, *fb, self._tx, pp, pvec, *pmat, lift_dir, *osc, *vivarr, vs, vp,
-                *hat, rp, c_start, c_delta, *self._flow_mats)
+                *hat, rp, c_start, c_delta, *self._flow_mats,
+                *(_SYNC_OFF if sync is None else sync.kernel_terms()))
         if key is not None:
             self._held = (key, args[3:])
-        return args, ten, viv
+        return args, ten, viv or sync
 
     # -- stepping ---------------------------------------------------------------------------
     def step(self, n: int) -> None:
@@ -266,7 +275,7 @@ class CompiledStep:
             done, status, scale_changed = run_steps(*args)
             sim.step_count += done
             left -= done
-            if viv is not None:
+            if isinstance(viv, VivCoupling):
                 viv.set_kernel_counters(args[_VS])
             if scale_changed:
                 sim._version += 1

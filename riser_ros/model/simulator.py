@@ -38,6 +38,7 @@ from .riser import DivergenceError, Riser
 from .statics import StaticState, solve_static
 from .tension_variation import TensionVariation, configured as tension_configured
 from .top_motion import TopMotion, configured as top_motion_configured
+from .synchronisation_coupling import SynchronisationCoupling
 from .viv_coupling import VivCoupling
 
 LOG = logging.getLogger(__name__)
@@ -88,7 +89,7 @@ class Simulator:
         self._time0 = 0.0
         self.step_count = 0
         self._drag_speed = np.hypot(self._c_pts[0], self._c_pts[1])
-        self._viv: VivCoupling | None = None
+        self._viv: VivCoupling | SynchronisationCoupling | None = None
         self._top: TopMotion | None = None
         self._tension: TensionVariation | None = None
         self._hooks = LoadHooks()
@@ -101,7 +102,8 @@ class Simulator:
             self._tension = TensionVariation(self)
             self.add_hook(self._tension)
         if config.viv.enabled:
-            self._viv = VivCoupling(self)
+            self._viv = (SynchronisationCoupling(self) if config.viv.model == "synchronisation"
+                         else VivCoupling(self))
             self.add_hook(self._viv)
         if top_motion_configured(config):
             self._top = TopMotion(self)
@@ -294,6 +296,13 @@ class Simulator:
         [m/s] (row 0 x, row 1 y): a read-only view of the state, valid for the simulator's
         life."""
         return self._readonly(self._v_int)
+
+    @property
+    def predicted_interior_velocity(self) -> np.ndarray:
+        """The drag predictor v* = v_n + (1 - af) dt a_{n-am} at the interior nodes,
+        plane-major (2, n_nodes - 2) [m/s]: the velocity the step's loads are evaluated at,
+        valid in a hook's before_solve (a read-only view)."""
+        return self._readonly(self._vs[:, 1:self.riser.n_t - 1:2])
 
     @property
     def interior_displacement(self) -> np.ndarray:
@@ -722,6 +731,10 @@ class Simulator:
         self._set_current_arrays(None)
         if start == "static":
             st = self.static_state()
+            if self.config.riser.top_spring > 0 and st.top_tension != self.built_top_tension:
+                # the top spring's static tension T_0 + k_s dL: the matrices are built at it
+                self._tension_offset = st.top_tension - self._top_tension
+                self._build()
             self._u[:self.riser.n_t] = st.transverse
             self._u[self.riser.n_t:, 0] = st.axial
         self._notify(_RESET)
@@ -825,19 +838,20 @@ class Simulator:
         return fibre_stress(self.riser, self.wall_tension, self.bending_moments)
 
     @property
-    def viv(self) -> VivCoupling | None:
-        """The VIV state (oscillators, running statistics, warnings), None without VIV."""
+    def viv(self) -> VivCoupling | SynchronisationCoupling | None:
+        """The VIV state (the synchronisation bank or the wake oscillators, running statistics,
+        warnings), None without VIV."""
         return self._viv
 
     @property
     def wake_variable(self) -> np.ndarray:
-        """Wake variable q per node (n_nodes,) [-], 0 where the oscillator is off or VIV is
-        disabled."""
+        """Wake variable per node (n_nodes,) [-]: q of the wake oscillator, cos phi of the
+        synchronisation model; 0 where off or without VIV."""
         return self._viv.wake_variable if self._viv else np.zeros(self.riser.n_nodes)
 
     @property
     def lift_force(self) -> np.ndarray:
-        """VIV lift per unit length at the present q (n_nodes, 2) [N/m] in x, y."""
+        """VIV force per unit length at the present state (n_nodes, 2) [N/m] in x, y."""
         return self._viv.lift_force if self._viv else np.zeros((self.riser.n_nodes, 2))
 
     @property

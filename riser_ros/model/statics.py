@@ -3,6 +3,12 @@
 This is the t = 0 state of a run, as in the seed's Fig. 2. The structure is at rest, so the
 relative velocity is the current itself; the drag k |c| c is integrated over each element with
 the current as given (:class:`~riser_ros.model.current_field.CurrentQuadrature`).
+
+With a top tensioner spring (``riser.top_spring`` k [N/m]) the top tension is the still-water
+tension T_0 plus k_s dL, dL = 1/2 int (u_z^2 + v_z^2) dz the geometric shortening of the bowed
+riser [m] and k_s = (1/k + L/EA)^-1 the spring in series with the riser's axial compliance
+(:func:`series_stiffness`): the static state is the fixed point T = T_0 + k_s dL(u(T)), found
+by the secant method on T.
 """
 
 from __future__ import annotations
@@ -25,7 +31,8 @@ if TYPE_CHECKING:
 class StaticState:
     """A static solution. elevation (n,) [m]; transverse DOFs (n_t, 2) [m, rad]; axial DOFs
     (n_a,) [m]; displacement (n, 3) [m]; bending_moment (n, 2) [N m]; effective_tension and
-    wall_tension (n,) [N]; stress (n,) [Pa]."""
+    wall_tension (n,) [N]; stress (n,) [Pa]; top_tension, the wall top tension of the state
+    (with a top spring: T_0 + k_s dL) [N]."""
 
     elevation: np.ndarray
     transverse: np.ndarray
@@ -35,16 +42,37 @@ class StaticState:
     effective_tension: np.ndarray
     wall_tension: np.ndarray
     stress: np.ndarray
+    top_tension: float
+
+
+#: Relative tolerance of the top-spring fixed point T = T_0 + k_s dL [-].
+SPRING_TOLERANCE = 1e-12
+
+
+def series_stiffness(riser: Riser) -> float:
+    """k_s = (1/k + L/EA)^-1 [N/m] of ``riser.top_spring`` k in series with the riser's axial
+    compliance (0 without a spring)."""
+    k = riser.config.riser.top_spring
+    p = riser.props
+    return 0.0 if k <= 0 else 1.0 / (1.0 / k + p.length / p.axial_stiffness)
+
+
+def geometric_shortening(riser: Riser, transverse: np.ndarray) -> float:
+    """dL = 1/2 int (u_z^2 + v_z^2) dz [m] of transverse DOFs (n_t, 2) [m, rad]: the distance
+    the top comes down as the riser bows, 1/2 sum_p u_p^T K_g(1) u_p."""
+    u = np.asarray(transverse, float)
+    return 0.5 * float(np.sum(u * (riser.geometric_unit @ u)))
 
 
 def solve_static(riser: Riser, current, top_tension: float | None = None,
                  flow_speed: float = 0.0, drag_factor: np.ndarray | float | None = None
                  ) -> StaticState:
     """Static state for a current (a :class:`CurrentField`, or nodal values (n_nodes, 2)
-    [m/s], linear between the nodes), wall top tension [N], internal flow speed [m/s] and drag
-    factor k = 1/2 rho C_D D [kg/m^2] (scalar, or per node (n_nodes,), linear between them)."""
+    [m/s], linear between the nodes), wall top tension [N] (with ``riser.top_spring``: in
+    still water, T_0), internal flow speed [m/s] and drag factor k = 1/2 rho C_D D [kg/m^2]
+    (scalar, or per node (n_nodes,), linear between them)."""
     p = riser.props
-    t_eff = riser.effective_tension(top_tension)
+    t0 = p.top_tension if top_tension is None else float(top_tension)
     if drag_factor is None:
         drag_factor = hyd.drag_factor(p.water_density, riser.config.hydro.drag_coefficient,
                                       p.outer_diameter)
@@ -53,10 +81,42 @@ def solve_static(riser: Riser, current, top_tension: float | None = None,
     c = field.values(quad.z)                                         # (n_g, 2) [m/s]
     k_g = drag_factor if np.ndim(drag_factor) == 0 else quad.hat @ np.asarray(drag_factor, float)
     load = quad.load @ hyd.drag_force(k_g, c)                        # (n_t, 2) [N]
-    k = riser.stiffness(t_eff, flow_speed).tocsc()
-    u = spla.splu(k).solve(load)
-    w = spla.spsolve(riser.axial_stiffness.tocsc(), riser.axial_load(top_tension))
+
+    def transverse(tension: float) -> np.ndarray:
+        k = riser.stiffness(riser.effective_tension(tension), flow_speed).tocsc()
+        return spla.splu(k).solve(load)
+
+    top, u = t0, transverse(t0)
+    k_s = series_stiffness(riser)
+    if k_s > 0 and np.any(load):
+        top, u = _spring_fixed_point(riser, t0, k_s, transverse, u)
+    t_eff = riser.effective_tension(top)
+    w = spla.spsolve(riser.axial_stiffness.tocsc(), riser.axial_load(top))
     moments = bending_moments(riser, u)
     t_wall = riser.wall_tension(t_eff)
     return StaticState(riser.z.copy(), u, np.atleast_1d(w), nodal_displacements(riser, u, w),
-                       moments, t_eff, t_wall, fibre_stress(riser, t_wall, moments))
+                       moments, t_eff, t_wall, fibre_stress(riser, t_wall, moments), top)
+
+
+def _spring_fixed_point(riser: Riser, t0: float, k_s: float, transverse, u0: np.ndarray
+                        ) -> tuple[float, np.ndarray]:
+    """(T [N], u (n_t, 2)) with T = t0 + k_s dL(u(T)) by the secant method on
+    g(T) = T - t0 - k_s dL(u(T)) (g increases with T: dL falls as the tension rises)."""
+    def g(t: float, u: np.ndarray) -> float:
+        return t - t0 - k_s * geometric_shortening(riser, u)
+
+    t_a, u_a = t0, u0
+    g_a = g(t_a, u_a)
+    t_b = t0 - g_a
+    u_b = transverse(t_b)
+    g_b = g(t_b, u_b)
+    for _ in range(100):
+        if abs(g_b) <= SPRING_TOLERANCE * t0 or g_b == g_a:
+            return t_b, u_b
+        t_c = t_b - g_b * (t_b - t_a) / (g_b - g_a)
+        t_a, g_a = t_b, g_b
+        t_b = t_c
+        u_b = transverse(t_b)
+        g_b = g(t_b, u_b)
+    raise ArithmeticError(f"the top spring's static tension did not converge ({t_b:.6g} N, "
+                          f"residual {g_b:.3g} N)")

@@ -24,16 +24,45 @@ from numba import njit
 
 from .banded_kernel import (band3_matvec_add, cholesky_solve2, cholesky_solve_b3,
                             csr_matvec_add, csr_matvec_add2, lu_solve)
+from .synchronisation_coupling import AMPLIFICATION as _AM
+from .synchronisation_coupling import CURRENT as _CU
+from .synchronisation_coupling import LINE as _LI
+from .synchronisation_coupling import START_U as _SU
+from .synchronisation_coupling import START_V as _SV
+from .synchronisation_model import ACROSS as _AC
+from .synchronisation_model import EXCITATION as _EX
+from .synchronisation_model import INLINE_PHASE as _IP
+from .synchronisation_model import MOMENTS as _MO
+from .synchronisation_model import MS as _MS
+from .synchronisation_model import ON as _ON
+from .synchronisation_model import PHASE as _PH
+from .synchronisation_model import RATE as _RA
+from .synchronisation_model import SIGMA as _SG
+from .synchronisation_model import TURN as _TU
 
 
 @njit(cache=True)
-def _tension_before(t, tp, buf, n, nt, dof, kg, fb, x):
-    """The tension variation's loads at t_{n+1-af} [s] into dof (2, n) [N]; returns d [N]."""
+def _tension_before(t, tp, buf, n, nt, dof, kg, fb, x, yk):
+    """The tension variation's loads at t_{n+1-af} [s] into dof (2, n) [N]; returns d [N]
+    (with a top spring, its share k_s dL at the predicted state; yk (n_t,) is scratch)."""
     mean, amp, omega, built, tau = tp[0], tp[1], tp[2], tp[3], tp[4]
     c0, c1, c2, feedback = tp[6], tp[7], tp[8], tp[9]
     d = mean + amp * math.sin(omega * (t + tau)) - built
-    dof[0, n - 1] += d
     kg_ip, kg_ix, kg_d = kg
+    if tp[10] != 0.0:   # the spring: dL = 1/2 sum_p u*_p K_g(1) u*_p (kg holds -K_g(1))
+        h2 = 0.5 * tau * tau
+        dl = 0.0
+        for p in range(2):
+            for i in range(nt):
+                x[p, i] = buf[p, i] + tau * buf[p, n + i] + h2 * buf[p, 2 * n + i]
+                yk[i] = 0.0
+            csr_matvec_add(kg_ip, kg_ix, kg_d, x[p], yk, nt)
+            for i in range(nt):
+                dl -= 0.5 * x[p, i] * yk[i]
+        if feedback != 0.0:
+            dl -= buf[0, n - 1] + tau * buf[0, 2 * n - 1] + h2 * buf[0, 3 * n - 1] - tp[11]
+        d += tp[10] * dl
+    dof[0, n - 1] += d
     if feedback == 0.0:
         a0, a1, a2 = d * c0, d * c1, d * c2
         for p in range(2):
@@ -194,6 +223,164 @@ def _viv_after(buf, n, osc, ep, y_old, e, eswap, m1, m2, vs, vp, amp, scale, hat
     return True
 
 
+#: synchronisation_model.TINY and the Taylor series' factors C12 .. C42
+_TINY = 1e-300
+_C12, _C30, _C6, _C20, _C42 = 1.0 / 12.0, 1.0 / 30.0, 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0
+
+
+@njit(cache=True)
+def _rotation(theta):
+    """(cos, sin) of theta [rad] by the Taylor series of synchronisation_model.rotation."""
+    t2 = theta * theta
+    return (1.0 - 0.5 * t2 * (1.0 - t2 * _C12 * (1.0 - t2 * _C30)),
+            theta * (1.0 - t2 * _C6 * (1.0 - t2 * _C20 * (1.0 - t2 * _C42))))
+
+
+@njit(cache=True)
+def _phase_lag(c, s, rc, rs, vel, acc, ms_v, ms_a):
+    """sin(phi_m - phi_mid) of synchronisation_model.SynchronisationBank._phase_lag."""
+    cm, sm = c * rc - s * rs, s * rc + c * rs
+    return ((-acc * math.sqrt(ms_v) * cm - vel * math.sqrt(ms_a) * sm)
+            / (math.sqrt(vel * vel * ms_a + acc * acc * ms_v) + _TINY))
+
+
+@njit(cache=True)
+def _turn(st, row, trow, i, w, half, tau):
+    """Rotate the phase in rows row, row + 1 of st by w dt (the half step's rotation
+    squared), keep the half step's and the load time's rotations in rows trow .. trow + 3."""
+    ch, sh = _rotation(w * half)
+    rc, rs = ch * ch - sh * sh, 2.0 * ch * sh
+    c, s = st[row, i], st[row + 1, i]
+    c1, s1 = c * rc - s * rs, s * rc + c * rs
+    fix = 1.5 - 0.5 * (c1 * c1 + s1 * s1)
+    st[row, i], st[row + 1, i] = c1 * fix, s1 * fix
+    st[trow, i], st[trow + 1, i] = ch, sh
+    st[trow + 2, i], st[trow + 3, i] = _rotation(w * tau)
+
+
+@njit(cache=True)
+def _sync_before(buf, n, fo, vstar, st, cp, spar, svp):
+    """The synchronisation model's load at t_{n+1-af} at the interior nodes into the nodal
+    loads of buf, and the motion at t_n kept in the coupling's rows cp (st: the bank's
+    state; synchronisation_model.py, synchronisation_coupling.py)."""
+    kv, cvx, chh = spar[0], spar[4], spar[6]
+    mode, kd = svp[0], svp[1]
+    for i in range(st.shape[1]):
+        j = 2 * i + 1
+        cp[_SU, i], cp[_SU + 1, i] = buf[0, j], buf[1, j]
+        cp[_SV, i], cp[_SV + 1, i] = buf[0, n + j], buf[1, n + j]
+        if st[_ON, i] == 0.0:
+            continue
+        r0, r1 = cp[_CU, i] - vstar[0, j], cp[_CU + 1, i] - vstar[1, j]
+        un = math.sqrt(r0 * r0 + r1 * r1)
+        rc, rs = st[_TU + 2, i], st[_TU + 3, i]
+        c = st[_PH, i] * rc - st[_PH + 1, i] * rs
+        s = st[_PH + 1, i] * rc + st[_PH, i] * rs
+        rc, rs = st[_TU + 6, i], st[_TU + 7, i]
+        cx = st[_IP, i] * rc - st[_IP + 1, i] * rs
+        sx = st[_IP + 1, i] * rc + st[_IP, i] * rs
+        u = un * kv
+        g_cf = u * (st[_EX, i] * c + chh * (c * cx - s * sx))
+        g_il = u * cvx * cx
+        f0 = g_il * r0 - g_cf * r1
+        f1 = g_il * r1 + g_cf * r0
+        if mode != 0.0:
+            g = kd * cp[_AM, i] * un
+            if mode == 1.0:
+                l0, l1 = cp[_LI, i], cp[_LI + 1, i]
+                g *= r0 * l0 + r1 * l1
+                f0 += g * l0
+                f1 += g * l1
+            else:
+                f0 += g * r0
+                f1 += g * r1
+        buf[0, fo + i + 1] += f0
+        buf[1, fo + i + 1] += f1
+
+
+@njit(cache=True)
+def _sync_after(buf, n, st, cp, spar, svp, tad, tcv):
+    """The synchronisation model's step with the step means of the nodal motion and, with the
+    amplitude tracked, sigma, sigma*, C_v(A/D) and the drag amplification
+    (synchronisation_model.py, synchronisation_coupling.py)."""
+    k, f0, df, alpha, h = spar[1], spar[2], spar[3], spar[5], spar[7]
+    tau, dt, inline, g = spar[8], spar[9], spar[10], spar[11]
+    a1, a2 = (1.0 - h) * g, 2.0 * h * g          # m_n+1 = a1 m_n + a2 x
+    inv_dt = 1.0 / dt
+    half = 0.5 * dt
+    for i in range(st.shape[1]):
+        if st[_ON, i] == 0.0:
+            continue
+        j = 2 * i + 1
+        vm0, vm1 = (buf[0, j] - cp[_SU, i]) * inv_dt, (buf[1, j] - cp[_SU + 1, i]) * inv_dt
+        am0 = (buf[0, n + j] - cp[_SV, i]) * inv_dt
+        am1 = (buf[1, n + j] - cp[_SV + 1, i]) * inv_dt
+        r0, r1 = cp[_CU, i] - vm0, cp[_CU + 1, i] - vm1
+        un2 = r0 * r0 + r1 * r1
+        un = math.sqrt(un2)
+        iu2 = 1.0 / (un2 + _TINY)
+        yd, ydd = vm1 * r0 - vm0 * r1, am1 * r0 - am0 * r1
+        o0, o1 = st[_MS, i], st[_MS + 1, i]
+        n0, n1 = a1 * o0 + a2 * (yd * yd * iu2), a1 * o1 + a2 * (ydd * ydd * iu2)
+        st[_MS, i], st[_MS + 1, i] = n0, n1
+        lag = _phase_lag(st[_PH, i], st[_PH + 1, i], st[_TU, i], st[_TU + 1, i], yd, ydd,
+                         o0 + n0, o1 + n1)
+        omega = k * un * (f0 + df * lag)
+        omega_x = 2.0 * omega
+        if inline != 0.0:
+            xd, xdd = vm0 * r0 + vm1 * r1, am0 * r0 + am1 * r1
+            o2, o3 = st[_MS + 2, i], st[_MS + 3, i]
+            n2, n3 = a1 * o2 + a2 * (xd * xd * iu2), a1 * o3 + a2 * (xdd * xdd * iu2)
+            st[_MS + 2, i], st[_MS + 3, i] = n2, n3
+            lag = _phase_lag(st[_IP, i], st[_IP + 1, i], st[_TU + 4, i], st[_TU + 5, i], xd,
+                             xdd, o2 + n2, o3 + n3)
+            omega_x = 2.0 * omega * (1.0 + alpha * lag)
+        _turn(st, _PH, _TU, i, omega, half, tau)
+        if inline != 0.0:
+            _turn(st, _IP, _TU + 4, i, omega_x, half, tau)
+        st[_RA, i], st[_RA + 1, i] = omega, omega_x
+        d0, d1 = buf[0, j] - half * vm0, buf[1, j] - half * vm1
+        y = d0 * st[_AC, i] + d1 * st[_AC + 1, i]
+        x = d0 * st[_AC + 1, i] - d1 * st[_AC, i]
+        st[_MO, i] = a1 * st[_MO, i] + a2
+        st[_MO + 1, i] = a1 * st[_MO + 1, i] + a2 * x
+        st[_MO + 2, i] = a1 * st[_MO + 2, i] + a2 * (x * x)
+        st[_MO + 3, i] = a1 * st[_MO + 3, i] + a2 * y
+        st[_MO + 4, i] = a1 * st[_MO + 4, i] + a2 * (y * y)
+    if spar[12] == 0.0:
+        return
+    # the amplitude tracked: sigma, sigma* at the next load time, C_v(A/D), the amplification
+    mode, diameter, frac = svp[0], svp[2], spar[13]
+    nt = tad.shape[0]
+    for i in range(st.shape[1]):
+        if st[_ON, i] == 0.0:
+            cp[_AM, i] = 0.0
+            continue
+        w = st[_MO, i]
+        sig = 0.0
+        if w > 0.0:
+            m1 = st[_MO + 3, i] / w
+            sig = math.sqrt(max(st[_MO + 4, i] / w - m1 * m1, 0.0)) / diameter
+        star = max(sig + frac * (sig - st[_SG, i]), 0.0)
+        st[_SG, i], st[_SG + 1, i] = sig, star
+        if nt > 1:
+            a = math.sqrt(2.0) * star
+            if a <= tad[0]:
+                st[_EX, i] = tcv[0]
+            elif a >= tad[nt - 1]:
+                st[_EX, i] = tcv[nt - 1]
+            else:
+                m = 1
+                while tad[m] < a:
+                    m += 1
+                t = (a - tad[m - 1]) / (tad[m] - tad[m - 1])
+                st[_EX, i] = tcv[m - 1] + t * (tcv[m] - tcv[m - 1])
+        if mode == 1.0:
+            cp[_AM, i] = 2.3 * star + 1.7 * star * star
+        elif mode == 2.0:
+            cp[_AM, i] = 1.043 * (2.0 * star) ** 0.65
+
+
 @njit(cache=True, nogil=True)
 def run_steps(n_steps, time0, count0, dims, flags, al, buf, a_prev,
               q_cols, q_vals, q_w, c_pts, k_pts, ct, extra, fp, vg,
@@ -204,7 +391,8 @@ def run_steps(n_steps, time0, count0, dims, flags, al, buf, a_prev,
               pp, pvec, cmat, held, lsin, lcos,
               lift_dir, q, q_t, tau_q, half, heo, pq, sq, dto2,
               ep, y_old, e, eswap, m1, m2, amp, scale, vs, vp, h_ip, h_ix, h_d,
-              rp, c_start, c_delta, gk_ip, gk_ix, gk_d, gy_ip, gy_ix, gy_d):
+              rp, c_start, c_delta, gk_ip, gk_ix, gk_d, gy_ip, gy_ix, gy_d,
+              s_st, s_cp, s_par, s_vp, s_tad, s_tcv):
     """Advance the state by up to ``n_steps`` steps; returns (steps done, status, scale
     changed): status 0 all done, 1 the tension variation asks for a refactor after the last
     step done, 2 a current or flow ramp ends at the next step or its matrices are due for a
@@ -223,6 +411,7 @@ def run_steps(n_steps, time0, count0, dims, flags, al, buf, a_prev,
     hat = (h_ip, h_ix, h_d)
     has_extra, has_dof, has_f, ten_on, viv_on, top_on = (flags[0], flags[1], flags[2],
                                                          flags[3], flags[4], flags[5])
+    sync_on = flags[6]
     lift_q = np.empty(nn)
     w = buf.shape[1]
     fo = 4 * n
@@ -323,13 +512,15 @@ def run_steps(n_steps, time0, count0, dims, flags, al, buf, a_prev,
             dof[:, :] = 0.0
         d = 0.0
         if ten_on:
-            d = _tension_before(t, tp, buf, n, nt, dof, kg, fb, tx)
+            d = _tension_before(t, tp, buf, n, nt, dof, kg, fb, tx, fk)
         if viv_on:
             for k in range(nn):
                 lift_q[k] = q_t[k] * tau_q[k] + q[k]
             for p in range(2):
                 for k in range(nn):
                     buf[p, fo + k] += lift_dir[p, k] * lift_q[k]
+        if sync_on:
+            _sync_before(buf, n, fo, vstar, s_st, s_cp, s_par, s_vp)
         if top_on:
             f_last[0] = buf[0, w - 1]
             f_last[1] = buf[1, w - 1]
@@ -368,6 +559,8 @@ def run_steps(n_steps, time0, count0, dims, flags, al, buf, a_prev,
             if _viv_after(buf, n, osc, ep, y_old, e, eswap, m1, m2, vs, vp, amp, scale,
                           hat, k_pts):
                 scale_changed = True
+        if sync_on:
+            _sync_after(buf, n, s_st, s_cp, s_par, s_vp, s_tad, s_tcv)
         if ten_on and abs(d) > tp[5]:
             status = 1
             break

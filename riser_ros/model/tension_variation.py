@@ -1,8 +1,11 @@
-"""A top tension that varies in time, and the axial strain fed back into the tension
-(docs/physics.md, "Tension that varies").
+"""A top tension that varies in time, the top tensioner's spring, and the axial strain fed
+back into the tension (docs/physics.md, "Tension that varies").
 
-The tensioner's wall top tension is T_top(t) = T_top + dT sin(2 pi t / T_p) (``riser.tension_
-amplitude`` dT [N], ``riser.tension_period`` T_p [s]). The matrices are factored at a built
+The tensioner's wall top tension is T_top(t) = T_top + dT sin(2 pi t / T_p) + k_s dL(t)
+(``riser.tension_amplitude`` dT [N], ``riser.tension_period`` T_p [s]; with
+``riser.top_spring`` k [N/m], dL = 1/2 int (u_z^2 + v_z^2) dz the geometric shortening of the
+bowed riser [m] and k_s = (1/k + L/EA)^-1 the spring in series with the riser's axial
+compliance, :func:`~riser_ros.model.statics.series_stiffness`). The matrices are factored at a built
 tension T_b; each step the change is carried explicitly at t_{n+1-af}, as a flow ramp is
 (:func:`~riser_ros.model.dynamic_system.flow_change_force`):
 
@@ -16,7 +19,10 @@ dT_e is T_top(t) - T_b all along the riser (the bar passes a top-load change on 
 first natural frequency is far above the transverse ones), or, with ``riser.axial_tension_
 feedback``, the dynamic axial strain per element EA (w*_z - w_b,z), w_b the static bar under
 T_b: the bar then carries the tension change with its own dynamics, and any axial motion
-(a step of the top tension rings the bar) modulates the transverse stiffness.
+(a step of the top tension rings the bar) modulates the transverse stiffness. With the
+feedback the bar's own compliance is in the model, so the spring load is k (dL* - (w*_N -
+w_0,N)), w_0 the static bar under T_top, instead of k_s dL*. dL* is that of the predicted
+state u*, 1/2 sum_p u*_p^T K_g(1) u*_p.
 
 The matrices are refactored at T_top(t) when |T_top(t) - T_b| passes :data:`TENSION_REBUILD`
 of the smallest effective tension, a refactor costing about 70 steps.
@@ -33,6 +39,7 @@ import scipy.sparse.linalg as spla
 
 from . import elements as el
 from .integrator import csr_matvec_add
+from .statics import geometric_shortening, series_stiffness
 
 if TYPE_CHECKING:
     from .config import Config
@@ -44,9 +51,9 @@ TENSION_REBUILD = 0.25
 
 
 def configured(config: "Config") -> bool:
-    """Whether a config asks for a varying top tension or the axial feedback."""
+    """Whether a config asks for a varying top tension, a top spring or the axial feedback."""
     r = config.riser
-    return r.tension_amplitude > 0.0 or r.axial_tension_feedback
+    return r.tension_amplitude > 0.0 or r.top_spring > 0.0 or r.axial_tension_feedback
 
 
 def _slope_operator(riser) -> tuple[sp.csr_matrix, np.ndarray]:
@@ -77,6 +84,8 @@ class TensionVariation:
         self.amplitude = r.tension_amplitude
         self.omega = 2.0 * math.pi / r.tension_period
         self.feedback = r.axial_tension_feedback
+        #: the spring's stiffness on dL [N/m]: in series with L/EA, or k with the feedback
+        self.spring = (r.top_spring if self.feedback else series_stiffness(sim.riser))
         self._tau = (1.0 - sim.params.alpha_f) * sim.dt
         self._coef = np.zeros((1, 3))
         self._x = np.zeros((2, 1, sim.riser.n_t))
@@ -84,6 +93,7 @@ class TensionVariation:
         self._dof_flat = sim.dof_force.reshape(-1)       # a view: the step's DOF loads
         self._refactor_due = False
         self._op = None
+        self._w0_top = 0.0
         self._setup(sim)
 
     def set_variation(self, amplitude: float, period: float) -> None:
@@ -92,8 +102,20 @@ class TensionVariation:
         self.amplitude, self.omega = float(amplitude), 2.0 * math.pi / float(period)
 
     def top_tension(self, sim: "Simulator", t: float) -> float:
-        """T_top(t) [N] at simulated time t [s] about the applied T_top."""
-        return sim.top_tension + self.amplitude * math.sin(self.omega * t)
+        """T_top(t) [N] at simulated time t [s] about the applied T_top, the spring's share
+        from the present state."""
+        return (sim.top_tension + self.amplitude * math.sin(self.omega * t)
+                + self._spring_load(self._w3[:, 0], self._axial[0]))
+
+    def _spring_load(self, u: np.ndarray, w: np.ndarray) -> float:
+        """The spring's share of the top tension [N] for transverse DOFs (2, n_t) [m, rad] and
+        axial DOFs (n_a,) [m]."""
+        if not self.spring:
+            return 0.0
+        dl = geometric_shortening(self._riser, u.T)
+        if self.feedback:
+            dl -= float(w[-1]) - self._w0_top
+        return self.spring * dl
 
     # -- matrices ----------------------------------------------------------------------------
     def _setup(self, sim: "Simulator") -> None:
@@ -127,6 +149,8 @@ class TensionVariation:
         if self.feedback:
             w_ref = spla.spsolve(r.axial_stiffness.tocsc(), r.axial_load(self._built))
             self._t_ref = self._strain @ np.atleast_1d(w_ref)
+            w_top = spla.spsolve(r.axial_stiffness.tocsc(), r.axial_load(self._mean))
+            self._w0_top = float(np.atleast_1d(w_top)[-1])
         n, nt = sim.n, r.n_t
         w3 = sim.buf[:, :3 * n].reshape(2, 3, n)
         self._w3 = w3[:, :, :nt]
@@ -143,15 +167,23 @@ class TensionVariation:
         """EA (w_z - w_b,z) per element (n_el,) [N] for axial DOFs (n_a,) [m]."""
         return self._strain @ axial - self._t_ref
 
+    def _predicted_change(self, sim: "Simulator") -> float:
+        """T_top(t_{n+1-af}) - T_b [N], the spring's share at the predicted state."""
+        d = (self._mean + self.amplitude * math.sin(self.omega * (sim.time + self._tau))
+             - self._built)
+        if self.spring:
+            tau = self._tau
+            w3, ax = self._w3, self._axial
+            u = w3[:, 0] + tau * w3[:, 1] + 0.5 * tau * tau * w3[:, 2]
+            d += self._spring_load(u, ax[0] + tau * ax[1] + 0.5 * tau * tau * ax[2])
+        return d
+
     def before_solve(self, sim: "Simulator", force: np.ndarray) -> None:
         """At t_{n+1-af}: the top-load change into the axial bar, -K_g(dT_e) on the predicted
         state into the transverse constant loads."""
-        d = (self._mean + self.amplitude * math.sin(self.omega * (sim.time + self._tau))
-             - self._built)
         if sim.op is not self._op:
             self._refresh(sim)
-            d = (self._mean + self.amplitude * math.sin(self.omega * (sim.time + self._tau))
-                 - self._built)
+        d = self._predicted_change(sim)
         fc = sim.dof_force
         fc[0, -1] += d
         self._refactor_due = abs(d) > self._threshold
@@ -195,15 +227,17 @@ class TensionVariation:
 
     # -- outputs ----------------------------------------------------------------------------
     def kernel_terms(self, sim: "Simulator") -> tuple[np.ndarray, tuple | None]:
-        """What the compiled step (model/compiled_step.py) reads of this hook: parameters (10,)
+        """What the compiled step (model/compiled_step.py) reads of this hook: parameters (12,)
         (mean and amplitude [N], omega [rad/s], the tension the matrices were built at [N], tau
-        [s], the refactor threshold [N], the three load coefficients, the feedback flag) and,
+        [s], the refactor threshold [N], the three load coefficients, the feedback flag, the
+        spring's stiffness on dL [N/m], the static bar's top under T_top [m]) and,
         with the axial feedback, its matrices (strain, t_ref, slope, wh); None without."""
         if sim.op is not self._op:
             self._refresh(sim)
         c0, c1, c2 = self._c
         params = np.array([self._mean, self.amplitude, self.omega, self._built, self._tau,
-                           self._threshold, c0, c1, c2, 1.0 if self.feedback else 0.0])
+                           self._threshold, c0, c1, c2, 1.0 if self.feedback else 0.0,
+                           self.spring, self._w0_top])
         matrices = (self._strain, self._t_ref, self._slope, self._wh) if self.feedback else None
         return params, matrices
 

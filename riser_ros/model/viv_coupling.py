@@ -84,6 +84,8 @@ class VivCoupling:
     def __init__(self, sim: Simulator) -> None:
         cfg, p = sim.config.viv, sim.riser.props
         self.cfg = cfg
+        #: Vandiver's drag amplification (viv.drag_amplification: vandiver)
+        self.vandiver = cfg.drag_amplification == "vandiver"
         self.diameter = p.outer_diameter
         self.water_density = p.water_density
         self.dt = sim.dt
@@ -210,7 +212,7 @@ class VivCoupling:
     @property
     def drag_amplification(self) -> np.ndarray:
         """Drag coefficient factor C_D / C_D0 per node (n_nodes,) [-] (1 without
-        ``viv.drag_amplification``)."""
+        ``viv.drag_amplification: vandiver``)."""
         out = np.ones(self.n_nodes)
         out[1:-1] = self._amp
         return out
@@ -232,7 +234,7 @@ class VivCoupling:
         sub(w2, self._m2, out=w2)
         mul(w2, a, out=w2)
         add(self._m2, w2, out=self._m2)
-        if self.cfg.drag_amplification:
+        if self.vandiver:
             self._amp_count += 1
             if self._amp_count >= AMPLIFICATION_EVERY:
                 self._amp_count = 0
@@ -255,7 +257,7 @@ class VivCoupling:
                   drag_scale)
         counters = np.array([self._weight, float(self._count), float(self._amp_count)])
         params = np.array([float(self.stride), self._alpha,
-                           1.0 if self.cfg.drag_amplification else 0.0,
+                           1.0 if self.vandiver else 0.0,
                            float(AMPLIFICATION_EVERY), self.diameter, drag_factor])
         return self._lift_dir, self.oscillators.kernel_arrays(), arrays, counters, params
 

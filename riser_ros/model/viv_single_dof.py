@@ -15,8 +15,13 @@ force is either
 
 * ``facchinetti``: :class:`~riser_ros.model.wake_oscillator.WakeOscillators`,
   f_wake = 1/4 rho_w U^2 D C_L0 q, or
-* ``synchronisation``: :class:`~riser_ros.model.synchronisation_model.SynchronisationModels`,
-  f_wake = 1/2 rho_w D C_v w U cos(phi).
+* ``synchronisation``: :class:`~riser_ros.model.synchronisation_model.SynchronisationBank`,
+  f_wake = 1/2 rho_w D C_v w U cos(phi) across the relative flow (its in-line share acts on a
+  cylinder held in-line, so it is dropped).
+
+:func:`forced_shedding_frequency` drives the synchronisation model by a prescribed harmonic
+motion instead, for its closed form: the shedding locks onto the motion while f D / U lies in
+f_0 +- df, and outside drifts at Adler's mean rate.
 
 The structure is the product's generalized-alpha :class:`~riser_ros.model.integrator.
 StepOperator`; the drag is evaluated explicitly at the predicted velocity v* = v_n +
@@ -33,7 +38,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from .integrator import AlphaParameters, StepOperator
-from .synchronisation_model import SynchronisationModels
+from .synchronisation_model import SynchronisationBank
+from .viv_coefficients import SynchronisationCoefficients
 from .wake_oscillator import WakeOscillators
 
 MODELS = ("facchinetti", "synchronisation")
@@ -91,7 +97,7 @@ class ElasticCylinders:
     FACCHINETTI = dict(strouhal=0.2, eps=0.3, coupling=12.0, lift_coefficient=0.3,
                        initial_amplitude=0.1)
     SYNCHRONISATION = dict(excitation_coefficient=1.0, centre_frequency=0.18, half_band=0.08,
-                           rms_periods=5.0)
+                           rms_periods=5.0)   # rms_periods: T_w in natural periods [-]
 
     def __init__(self, mass_ratio: float, damping_ratio: float, reduced_velocity, model: str,
                  diameter: float = 0.05, natural_frequency: float = 0.5,
@@ -127,47 +133,66 @@ class ElasticCylinders:
                                         initial_amplitude=p["initial_amplitude"])
         else:
             p = {**self.SYNCHRONISATION, **wake}
-            self.wake = SynchronisationModels(n, diameter, p["excitation_coefficient"],
-                                              p["centre_frequency"], p["half_band"], 1e-6,
-                                              self.dt, tau, seed=seed,
-                                              rms_periods=p["rms_periods"])
-        self.wake.set_speed(self.speed)
+            coefficients = SynchronisationCoefficients(
+                p["excitation_coefficient"], p["centre_frequency"], p["half_band"])
+            self.wake = SynchronisationBank(n, diameter, coefficients, water_density, self.dt,
+                                            tau, p["rms_periods"] / natural_frequency,
+                                            threshold_speed=1e-6, seed=seed)
+        self._current = np.zeros((2, n))
+        self._current[0] = self.speed
+        self._pair = np.zeros((4, 2, n))     # scratch: relative flow, velocity, acceleration, y
+        if model == "synchronisation":
+            self.wake.set_ambient(self._current)
+        else:
+            self.wake.set_speed(self.speed)
         self.buf = np.zeros((2, 5 * n))
         b = self.buf[0]
         self.y, self.v, self.a, self.f = b[:n], b[n:2 * n], b[2 * n:3 * n], b[4 * n:]
         self._v0 = np.zeros(n)
+        self._y0 = np.zeros(n)
         self._q = np.zeros(n)
         self.mt, self.k = mt, mt * wn**2
         self.steps = 0
         y0 = float(initial_displacement)
         if y0 != 0.0:
             self.y[:] = y0
-            if model == "synchronisation":
-                self.wake.start_motion(self.y, self.v, np.full(n, 0.5 * y0**2),
-                                       np.full(n, 0.5 * (wn * y0) ** 2))
-        f0 = (self.wake.lift_per_unit_length(self.rho, self.lift_coefficient)
-              if model == "facchinetti" else
-              self.wake.force_per_unit_length(self.rho, self.wake.phase, self.speed))
+            if model == "synchronisation":   # the free oscillation's mean squares
+                self.wake.ms[0] = 0.5 * (wn * y0) ** 2
+                self.wake.ms[1] = 0.5 * (wn * wn * y0) ** 2
+        if model == "facchinetti":
+            f0 = self.wake.lift_per_unit_length(self.rho, self.lift_coefficient)
+        else:
+            f0 = self._sync_force(np.zeros(n), predict=False)
         self.a[:] = (f0 - self.k * self.y) / mt
 
-    def _wake_force(self, rel_speed: np.ndarray) -> np.ndarray:
-        if self.model == "facchinetti":
-            self.wake.predict_lift_variable(self._q)
-            return self.wake.lift_per_unit_length(self.rho, self.lift_coefficient, self._q)
-        return self.wake.force_per_unit_length(self.rho, self.wake.predict_phase(), rel_speed)
+    def _sync_force(self, velocity: np.ndarray, predict: bool = True) -> np.ndarray:
+        """The synchronisation force across the current (n,) [N/m] at a cross-flow velocity
+        (n,) [m/s]."""
+        rel = self._pair[0]
+        rel[0], rel[1] = self.speed, -velocity
+        return self.wake.force(rel, predict)[1]
 
     def step(self) -> None:
         """One coupled step of all cylinders."""
         v_star = self.v + self.op.predict * self.a
         w_star = np.sqrt(self.speed**2 + v_star**2)
-        self.f[:] = self._wake_force(w_star) - 0.5 * self.rho * self.cd * self.diameter * (
-            w_star * v_star)
+        if self.model == "facchinetti":
+            self.wake.predict_lift_variable(self._q)
+            wake = self.wake.lift_per_unit_length(self.rho, self.lift_coefficient, self._q)
+        else:
+            wake = self._sync_force(v_star)
+        self.f[:] = wake - 0.5 * self.rho * self.cd * self.diameter * (w_star * v_star)
         self._v0[:] = self.v
+        self._y0[:] = self.y
         self.op.step(self.buf)
         if self.model == "facchinetti":
             self.wake.advance(self.v - self._v0)
         else:
-            self.wake.advance(self.y, self.v, np.sqrt(self.speed**2 + self.v**2))
+            _, vel, acc, disp = self._pair
+            vel[1] = (self.y - self._y0) / self.dt
+            acc[1] = (self.v - self._v0) / self.dt
+            disp[1] = self.y
+            self.wake.advance(self._current, vel, acc, disp)
         self.steps += 1
 
     def run(self, duration: float, record: float) -> Response:
@@ -199,3 +224,41 @@ def synchronisation_end(reduced_velocity: np.ndarray, amplitude: np.ndarray,
     (the end of the lower branch, where the amplitude drops), nan if none does."""
     above = np.nonzero(amplitude > threshold)[0]
     return float(reduced_velocity[above[-1]]) if above.size else math.nan
+
+
+def forced_shedding_frequency(reduced_frequency: np.ndarray, coefficients:
+                              SynchronisationCoefficients, amplitude: float = 0.01,
+                              diameter: float = 0.05, speed: float = 1.0,
+                              steps_per_period: int = 200, periods: float = 400.0,
+                              record: float = 200.0, seed: int = 3) -> np.ndarray:
+    """The mean shedding frequency f_s D / U [-] of a synchronisation model at a cylinder
+    moved across the current as y = amplitude D sin(2 pi f t), for reduced frequencies
+    f D / U (n,) [-]: the phase's advance over the last ``record`` nominal shedding periods
+    D / (f_0 U) of ``periods``, over 2 pi and that time; dt = D / (f_0 U steps_per_period).
+    The amplitude is in D [-], the speed in m/s, the diameter in m."""
+    fr = np.atleast_1d(np.asarray(reduced_frequency, float))
+    n = fr.size
+    period = diameter / (coefficients.centre_frequency * speed)
+    dt = period / steps_per_period
+    bank = SynchronisationBank(n, diameter, coefficients, dt=dt, rms_window=5 * period,
+                               threshold_speed=1e-6, seed=seed)
+    current = np.zeros((2, n))
+    current[0] = speed
+    bank.set_ambient(current)
+    omega = 2 * math.pi * fr * speed / diameter
+    y_amp = amplitude * diameter
+    steps = int(round(periods * steps_per_period))
+    keep = int(round(record * steps_per_period))
+    vel, acc, disp = np.zeros((2, n)), np.zeros((2, n)), np.zeros((2, n))
+    angle = np.zeros(n)
+    for i in range(steps):
+        t0, t1 = i * dt, (i + 1) * dt
+        y0, y1 = y_amp * np.sin(omega * t0), y_amp * np.sin(omega * t1)
+        v0, v1 = y_amp * omega * np.cos(omega * t0), y_amp * omega * np.cos(omega * t1)
+        vel[1], acc[1], disp[1] = (y1 - y0) / dt, (v1 - v0) / dt, y1
+        c0, s0 = bank.phase[0].copy(), bank.phase[1].copy()
+        bank.advance(current, vel, acc, disp)
+        if i >= steps - keep:   # the phase's advance, unwrapped step by step
+            angle += np.arctan2(bank.phase[1] * c0 - bank.phase[0] * s0,
+                                bank.phase[0] * c0 + bank.phase[1] * s0)
+    return angle / (2 * math.pi * keep * dt) * diameter / speed
