@@ -6,17 +6,18 @@ riser_node:
     riser:
       length: 13.12                 # [m] pin to pin
       outer_diameter: 0.028         # [m] hydrodynamic diameter D_o
-      inner_diameter: 0.015         # [m] bore D_i (ASSUMPTION: not published; a 16 x 0.5 mm tube)
-      structural_outer_diameter: 0.016  # [m] D_s of that tube, inside the cover, for the stresses
+      inner_diameter: 0.015         # [m] bore D_i (ASSUMPTION: not published)
+      structural_outer_diameter: 0.016  # [m] D_s of the tube inside the cover, for the stresses (ASSUMPTION)
       bending_stiffness: 29.88      # [N m^2] EI
-      axial_stiffness: 2.5e+06      # [N] EA (ASSUMPTION: not published; E A of that tube)
+      axial_stiffness: 5.88e+06     # [N] EA, as published (the experimenters' pages)
       youngs_modulus: 1.0e+11       # [Pa] E, for the stresses (ASSUMPTION, brass)
-      mass_per_length: 1.845        # [kg/m] ...
+      mass_per_length: 1.847        # [kg/m] ...
       mass_includes_contents: true  # ... including the contained water, as published
-      top_tension: 1000.0           # [N] applied wall tension at the top (405 to 1610 N in the tests)
+      top_tension: 1000.0           # [N] wall tension at the top in still water (405 to 1610 N in the tests)
+      top_spring: 11400.0           # [N/m] the tensioning spring in series (38.1 kN/m also listed)
       internal_pressure_top: 0.0    # [Pa] gauge
       external_pressure_top: 0.0    # [Pa] gauge
-      damping_ratio: 0.005          # [-] structural, Rayleigh at the 1st and 10th modes
+      damping_ratio: 0.0033         # [-] structural, 0.33 % as published (Rayleigh, 1st and 10th modes)
     fluid:
       water_density: 1000.0         # [kg/m^3] fresh water
       contents_density: 1000.0      # [kg/m^3] water inside
@@ -34,20 +35,17 @@ riser_node:
     flow:
       rate: 0.0                     # [m^3/s] internal volumetric flow, positive up
       ramp_time: 0.0                # [s] time to reach a new rate (0 = step)
-    viv:
-      enabled: false                # wake-oscillator lift (docs/physics.md §10)
-      strouhal_number: 0.2          # [-] St
-      lift_coefficient: 0.3         # [-] C_L0
-      eps: 0.3                      # [-] van der Pol parameter
-      coupling: 12.0                # [-] A, acceleration coupling
-      threshold_speed: 0.05         # [m/s] oscillators off below this normal speed
-      seed: 0                       # initial perturbation seed
-      initial_amplitude: 0.1        # [-] scale of the initial q
-      drag_amplification: false     # Vandiver's C_D amplification by the RMS amplitude
-      rms_window: 10.0              # [s] running-RMS window
+    viv:                            # vortex-induced vibration (docs/physics.md §10)
+      enabled: true
+      model: synchronisation        # Thorsen's synchronisation model (or facchinetti)
+      coefficients: ulveseter2019   # generic, ulveseter2019, andersen2024, thorsen2016, custom
+      drag_amplification: none      # none, chaplin (in-line drag) or vandiver (whole drag)
+      rms_window: 2.0               # [s] running-RMS time constant (phases, amplitude A/D)
+      threshold_speed: 0.05         # [m/s] VIV off where the current is slower
+      seed: 0                       # seed of the initial phases along the riser
     solver:
       n_elements: 100               # [-]
-      dt: 0.001                     # [s] fixed step
+      dt: 0.0005                    # [s] fixed step (VIV: <= 1/200 of the shedding period)
       rho_inf: 0.8                  # [-] generalized-alpha spectral radius (1 = Newmark average acc.)
       kernel: compiled              # step kernel: compiled (Numba) or numpy (the reference)
     node:

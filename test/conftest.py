@@ -20,6 +20,11 @@ from riser_ros.model import Config, load_config
 
 #: The package's config/ directory.
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
+#: config/riser.yaml as a structure only: VIV and the tensioner spring off (a constant top
+#: tension, the closed forms' assumption) and dt = 1 ms, for the tests of the structure, the
+#: loads and the numerics; the default riser (VIV on, the spring, 0.5 ms) is tested as it is
+#: where the test is about it.
+PLAIN = ("viv.enabled=false", "riser.top_spring=0.0", "solver.dt=0.001")
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -43,8 +48,9 @@ def config_dir() -> Path:
 
 @pytest.fixture(scope="session")
 def delta_flume() -> Config:
-    """The Delta Flume riser of config/riser.yaml (docs/physics.md §2), unchanged."""
-    return load_config(CONFIG_DIR / "riser.yaml")
+    """The Delta Flume riser of config/riser.yaml (docs/physics.md §2) as a structure
+    (:data:`PLAIN`: no VIV, no top spring, dt 1 ms)."""
+    return load_config(CONFIG_DIR / "riser.yaml", PLAIN)
 
 
 @pytest.fixture(scope="session")

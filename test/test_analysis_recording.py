@@ -40,13 +40,15 @@ from riser_ros.analysis import analyze, format_summary, load_dataset
 from riser_ros.model import Riser, Simulator, load_config
 from riser_ros.recording.run_recorder import RunArrays, RunRecorder, record_arrays
 
+from conftest import PLAIN
+
 U0, TONES = 0.5, ((0.3, 0.02), (1.1, 0.01))   # [m/s], ((f [Hz], amplitude [m/s]), ...)
 FS, DURATION, TRANSIENT = 50.0, 105.0, 5.0    # [Hz], [s], [s] (config analysis.transient)
 CONFIG = Path(__file__).resolve().parent.parent / "config" / "riser.yaml"
 
 
 def _config():
-    return load_config(CONFIG, ["solver.n_elements=40", "solver.dt=0.002",
+    return load_config(CONFIG, [*PLAIN, "solver.n_elements=40", "solver.dt=0.002",
                                 f"current.speed={U0}", "current.direction=0.0",
                                 f"analysis.transient={TRANSIENT}"])
 

@@ -5,6 +5,7 @@ exactly like a twin that never saw the input."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from numpy.testing import assert_array_equal
 
 from riser_ros.model import (ConfigError, CurrentError, DivergenceError, InputError, Simulator,
                              TensionError)
+from riser_ros.model.config import load_config
 from riser_ros.model.input_guard import reason_of
 
 
@@ -184,11 +186,16 @@ def test_an_unknown_key_names_the_nearest_known_key(delta_flume) -> None:
     assert "did you mean" not in str(err.value)
 
 
+#: The yield load of the Delta Flume wall [N]: 355 MPa x EA / E (config/riser.yaml's inputs:
+#: EA 5.88 MN, E 100 GPa, so 5.88e-5 m^2 of wall): 20874 N.
+_RISER = load_config(Path(__file__).resolve().parent.parent / "config" / "riser.yaml").riser
+YIELD_LOAD = _RISER.yield_stress * _RISER.axial_stiffness / _RISER.youngs_modulus
+
+
 @pytest.mark.parametrize("key, value, match", [
     # 1e300 N overflowed the solver before there was a limit
-    ("riser.top_tension", 1e8, r"riser\.top_tension: .* beyond the limit 8875 N"),
-    # the yield load of the Delta Flume wall: 355 MPa x EA / E = 355e6 x 2.5e-5 m^2
-    ("riser.top_tension", 8876.0, r"beyond the limit 8875 N"),
+    ("riser.top_tension", 1e8, rf"riser\.top_tension: .* beyond the limit {YIELD_LOAD:.0f} N"),
+    ("riser.top_tension", YIELD_LOAD + 1.0, rf"beyond the limit {YIELD_LOAD:.0f} N"),
     ("node.publish_rate", 1e-9, r"node\.publish_rate: must be in \(0\.5, 1000\]"),
     ("node.diagnostics_rate", 1e-9, r"node\.diagnostics_rate: must be in \(0\.05, 100\]"),
 ])
@@ -202,8 +209,8 @@ def test_physical_and_pacing_limits_are_refused_by_name(delta_flume, key, value,
 
 @pytest.mark.parametrize("top, action", [
     (1000.0, lambda s: s.set_top_tension(1e300)),
-    (1000.0, lambda s: s.set_top_tension(8876.0)),
-    (5000.0, lambda s: s.set_tension_variation(3900.0, 10.0)),   # 5000 + 3900 N > 8875 N
+    (1000.0, lambda s: s.set_top_tension(YIELD_LOAD + 1.0)),
+    (12000.0, lambda s: s.set_tension_variation(9000.0, 10.0)),  # 21000 N > the yield load
 ], ids=["1e300", "just-beyond", "variation-peak"])
 def test_a_top_tension_beyond_the_yield_load_is_rejected_as_absurd(delta_flume, top, action):
     sim = Simulator(delta_flume.replace(**{"solver.n_elements": 10, "riser.top_tension": top}))

@@ -20,7 +20,8 @@ from riser_ros.model import Riser, Simulator, load_config
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "config" / "riser.yaml"
-SMALL = ["--set", "solver.n_elements=20", "--set", "solver.dt=0.002"]
+SMALL = ["--set", "solver.n_elements=20", "--set", "solver.dt=0.002", "--set",
+         "viv.enabled=false", "--set", "riser.top_spring=0.0"]
 
 
 def run_json(capsys, *argv) -> dict:
@@ -30,7 +31,8 @@ def run_json(capsys, *argv) -> dict:
 
 def test_modes_json_matches_the_model(capsys):
     out = run_json(capsys, "modes", str(CONFIG), *SMALL, "-n", "5")
-    cfg = load_config(CONFIG, ["solver.n_elements=20", "solver.dt=0.002"])
+    cfg = load_config(CONFIG, ["solver.n_elements=20", "solver.dt=0.002", "viv.enabled=false",
+                               "riser.top_spring=0.0"])
     assert_allclose(out["frequencies_hz"], Riser(cfg).natural_frequencies(5), rtol=1e-12)
     assert np.all(np.diff(out["frequencies_hz"]) > 0)
 
@@ -61,7 +63,7 @@ def sim_run(tmp_path_factory):
 SIM_KEYS = {"duration_s", "steps", "wall_s", "realtime_factor", "transient_s", "samples",
             "samples_analysed", "max_displacement_m", "max_rms_a_over_d",
             "dominant_frequency_hz", "dominant_mode", "max_bending_moment_Nm", "max_stress_Pa",
-            "warnings", "recording"}
+            "mean_top_tension_N", "viv", "warnings", "recording"}
 PER_DIRECTION = ("max_displacement_m", "max_rms_a_over_d", "dominant_frequency_hz",
                  "dominant_mode")
 
@@ -81,7 +83,7 @@ def test_short_sim_keeps_every_key_with_null_statistics():
     for RMS, frequency and mode (null, with warnings); the peak displacement is the static
     one, as the run starts from the static state under a steady current."""
     cmd = [sys.executable, "-m", "riser_ros.cli", "sim", str(CONFIG), "--duration", "0.1",
-           "--no-record", "--json"]
+           "--no-record", "--json", "--set", "viv.enabled=false"]
     res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout)
@@ -91,7 +93,7 @@ def test_short_sim_keeps_every_key_with_null_statistics():
         assert out[key] == {"inline": None, "crossflow": None}, key
     assert any("fewer than 16" in w for w in out["warnings"])
     assert any("first half" in w for w in out["warnings"])
-    st = Riser(load_config(CONFIG)).static_state()
+    st = Riser(load_config(CONFIG, ["viv.enabled=false"])).static_state()
     static_peak = np.hypot(st.displacement[:, 0], st.displacement[:, 1]).max()
     assert out["max_displacement_m"]["inline"] == pytest.approx(static_peak, rel=1e-9)
     assert "riser sim [" in res.stderr          # the progress bar ran
@@ -100,19 +102,24 @@ def test_short_sim_keeps_every_key_with_null_statistics():
 def test_still_riser_has_no_dominant_frequency_but_viv_has(capsys):
     """A steady current at 30 deg without VIV: the riser stays at its static offset, the RMS
     is round-off (measured 4e-14 D_o, it once gave mode 19): no dominant frequency or mode.
-    With the wake oscillators on, the cross-flow response locks near the natural frequency
-    closest to the Strouhal frequency St U / D_o (within 10 %), in that mode."""
+    With VIV on (config/riser.yaml's synchronisation model), the cross-flow response locks
+    near the natural frequency (at the run's mean top tension) closest to the nominal shedding
+    frequency f_0 U / D_o (within 10 %), in that mode; the summary names the model and set."""
     base = ["sim", str(CONFIG), "--duration", "10", "--no-record", "--quiet",
             "--set", "current.direction=30"]
-    still = run_json(capsys, *base)
+    still = run_json(capsys, *base, "--set", "viv.enabled=false")
     for d in ("inline", "crossflow"):
         assert still["max_rms_a_over_d"][d] < 1e-12
         assert still["dominant_frequency_hz"][d] is None and still["dominant_mode"][d] is None
-    viv = run_json(capsys, *base, "--set", "viv.enabled=true")
+    assert still["viv"] == {"model": None, "coefficients": None, "drag_amplification": None}
+    viv = run_json(capsys, *base)
     cfg = load_config(CONFIG)
-    f_st = cfg.viv.strouhal_number * cfg.current.speed / cfg.riser.outer_diameter
-    f_n = Riser(cfg).natural_frequencies(20)
-    nearest = int(np.argmin(np.abs(f_n - f_st))) + 1
+    assert viv["viv"] == {"model": "synchronisation", "coefficients": cfg.viv.coefficients,
+                          "drag_amplification": cfg.viv.drag_amplification}
+    f0 = cfg.viv.synchronisation_coefficients().centre_frequency
+    f_shed = f0 * cfg.current.speed / cfg.riser.outer_diameter
+    f_n = Riser(cfg).natural_frequencies(20, top_tension=viv["mean_top_tension_N"])
+    nearest = int(np.argmin(np.abs(f_n - f_shed))) + 1
     assert viv["dominant_mode"]["crossflow"] == nearest
     assert viv["dominant_frequency_hz"]["crossflow"] == pytest.approx(f_n[nearest - 1],
                                                                       rel=0.10)
@@ -173,7 +180,8 @@ def test_sim_recording_decodes_independently(sim_run):
                     [0.8 * math.cos(math.radians(30)), 0.8 * math.sin(math.radians(30))],
                     rtol=1e-12)
     # the recorded displacements equal an independent Simulator run with the same inputs
-    cfg = load_config(CONFIG, ["solver.n_elements=20", "solver.dt=0.002"])
+    cfg = load_config(CONFIG, ["solver.n_elements=20", "solver.dt=0.002", "viv.enabled=false",
+                               "riser.top_spring=0.0"])
     sim = Simulator(cfg)
     sim.advance(2.0)
     sim.set_current_speed(0.8, 30.0)

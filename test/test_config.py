@@ -21,13 +21,20 @@ def write_params(tmp_path: Path, params: dict, name: str = "p.yaml") -> Path:
 
 # -- the shipped files --------------------------------------------------------------------------
 def test_delta_flume_file_loads(config_dir: Path) -> None:
-    """config/riser.yaml holds the published Delta Flume riser (docs/physics.md §2)."""
+    """config/riser.yaml holds the published Delta Flume riser (docs/physics.md §2) with VIV
+    on, in the synchronisation model, at a time step its guard accepts."""
     cfg = load_config(config_dir / "riser.yaml")
     assert cfg.riser.length == 13.12
     assert cfg.riser.outer_diameter == 0.028
     assert cfg.riser.bending_stiffness == 29.88
-    assert cfg.riser.mass_per_length == 1.845 and cfg.riser.mass_includes_contents
+    assert cfg.riser.mass_per_length == 1.847 and cfg.riser.mass_includes_contents
+    assert cfg.riser.axial_stiffness == 5.88e6 and cfg.riser.damping_ratio == 0.0033
+    assert cfg.riser.top_spring == 11400.0
     assert cfg.hydro.added_mass_coefficient == 1.0
+    assert cfg.viv.enabled and cfg.viv.model == "synchronisation"
+    # the VIV time step guard: dt <= D / (f_0 U) / 200 up to 1 m/s (the trial's top speed)
+    f0 = cfg.viv.synchronisation_coefficients().centre_frequency
+    assert cfg.solver.dt <= cfg.riser.outer_diameter / (f0 * 1.0) / 200
     assert cfg.fluid.water_density == 1000.0 and cfg.fluid.gravity == 9.81
     assert cfg.current.z_max == pytest.approx(0.45 * 13.12, rel=1e-12)
 
@@ -207,6 +214,14 @@ def test_sections_beside_node_sections_are_refused(tmp_path: Path) -> None:
 
 
 # -- the declarations -------------------------------------------------------------------------
+def _custom(name: str) -> dict:
+    """viv.coefficients custom for a key the named sets fix (read only with custom)."""
+    from riser_ros.model.config import VivConfig
+    section, _, key = name.partition(".")
+    return {"viv.coefficients": "custom"} if section == "viv" and key in \
+        VivConfig.CUSTOM_KEYS else {}
+
+
 def _beyond_tension_limit(name: str, value: float) -> bool:
     """Whether the default riser with ``name`` set to ``value`` has its top tension plus
     variation beyond max_top_tension, or (when that is negative) the yield load sigma_y EA / E."""
@@ -254,10 +269,13 @@ def test_every_key_is_declared_once_with_unit_meaning_and_range() -> None:
                     continue                     # also below riser.top_tension
                 if _beyond_tension_limit(name, v):
                     continue                     # also within riser's top-tension limit
-                Config().replace(**{name: v})
+                if (name == "viv.half_band" and v >= 0.18) or (
+                        name == "viv.centre_frequency" and v <= 0.08):
+                    continue                     # the band f_0 +- df stays positive
+                Config().replace(**{name: v, **_custom(name)})
             for v in refused:
                 with pytest.raises(ConfigError, match=re.escape(f"{name}: must be in {iv}")):
-                    Config().replace(**{name: v})
+                    Config().replace(**{name: v, **_custom(name)})
 
 
 @pytest.mark.parametrize("key, value", [

@@ -21,6 +21,8 @@ from riser_ros.model import Riser, Simulator, load_config, solve_static
 from riser_ros.model.config_fields import ConfigError
 from riser_ros.model.current_field import CurrentField, CurrentQuadrature
 
+from conftest import PLAIN
+
 CONFIG = Path(__file__).resolve().parent.parent / "config" / "riser.yaml"
 L = 13.12
 MESHES = (50, 100, 200, 400, 800)
@@ -32,7 +34,7 @@ ROUND_OFF = 1e-8
 
 
 def config(n_el: int, z_max: float, *extra: str):
-    return load_config(CONFIG, [f"solver.n_elements={n_el}", f"current.z_max={z_max}",
+    return load_config(CONFIG, [*PLAIN, f"solver.n_elements={n_el}", f"current.z_max={z_max}",
                                 "viv.enabled=false", *extra])
 
 

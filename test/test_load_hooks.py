@@ -18,11 +18,13 @@ import pytest
 
 from riser_ros.model import LoadHook, Simulator, load_config
 
+from conftest import PLAIN
+
 CONFIG = Path(__file__).resolve().parent.parent / "config" / "riser.yaml"
 
 
 def small_sim(*overrides: str) -> Simulator:
-    cfg = load_config(CONFIG, ["solver.n_elements=20", "solver.dt=0.001",
+    cfg = load_config(CONFIG, [*PLAIN, "solver.n_elements=20", "solver.dt=0.001",
                                          "viv.enabled=false", *overrides])
     return Simulator(cfg)
 

@@ -17,11 +17,11 @@ from visualization_msgs.msg import Marker
 
 from riser_ros.model import Riser, load_config
 from riser_ros.model.current_field import CurrentField
-from test_node_harness import (CONFIG, STARTUP_TIMEOUT, Client, NodeProcess, diag_values,
-                               new_domain)
+from test_node_harness import (CONFIG, PLAIN_PARAMS, STARTUP_TIMEOUT, Client, NodeProcess,
+                               diag_values, new_domain)
 
 N_EL = 40
-PARAMS = {"solver.n_elements": N_EL, "node.realtime_factor": 4.0,
+PARAMS = {**PLAIN_PARAMS, "solver.n_elements": N_EL, "node.realtime_factor": 4.0,
           "node.diagnostics_rate": 5.0}
 
 
@@ -186,8 +186,11 @@ def test_sigint_ends_the_node_with_exit_code_0(tmp_path):
 
 
 def test_default_config_publishes_the_static_state_and_ends_on_sigterm(tmp_path):
-    node, client, inboxes = start(new_domain(), {"node.diagnostics_rate": 5.0}, tmp_path)
-    cfg = load_config(CONFIG)
+    """config/riser.yaml with VIV off (VIV moves the riser from the first tick on): the
+    static state with the top spring's tension, kept."""
+    node, client, inboxes = start(new_domain(), {"node.diagnostics_rate": 5.0,
+                                                 "viv.enabled": False}, tmp_path)
+    cfg = load_config(CONFIG, ["viv.enabled=false"])
     riser = Riser(cfg)
     n = cfg.solver.n_elements + 1
     msg = inboxes["disp"].last

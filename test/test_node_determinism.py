@@ -18,10 +18,11 @@ from std_srvs.srv import SetBool
 from visualization_msgs.msg import Marker
 
 from riser_ros.model import Simulator, load_config
-from test_node_harness import (CONFIG, STARTUP_TIMEOUT, Client, NodeProcess, diag_values,
-                               new_domain)
+from test_node_harness import (CONFIG, PLAIN_PARAMS, STARTUP_TIMEOUT, Client, NodeProcess,
+                               diag_values, new_domain)
 
-PARAMS = {"solver.n_elements": 40, "current.speed": 0.0, "node.realtime_factor": 0.0,
+PARAMS = {**PLAIN_PARAMS, "solver.n_elements": 40, "current.speed": 0.0,
+          "node.realtime_factor": 0.0,
           "node.publish_rate": 10.0, "node.diagnostics_rate": 5.0}
 EVERY = 100                      # steps per publish: 1 / (10 Hz x 1 ms)
 CURRENT = (0.3, 0.1)             # [m/s]

@@ -30,6 +30,9 @@ from ros_domain import new_domain
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "config" / "riser.yaml"
+#: config/riser.yaml as a structure only (conftest.PLAIN as node parameters): no VIV, no top
+#: spring, dt 1 ms; for the node tests that check the structure's response, not the VIV's.
+PLAIN_PARAMS = {"viv.enabled": False, "riser.top_spring": 0.0, "solver.dt": 0.001}
 #: Longest wait for discovery and the first outputs of a freshly started node [s].
 STARTUP_TIMEOUT = 25.0
 

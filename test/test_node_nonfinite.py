@@ -20,7 +20,8 @@ from visualization_msgs.msg import Marker
 
 from riser_ros.model import Riser, load_config
 from riser_ros.ros.node import RiserNode
-from test_node_harness import CONFIG, RELIABLE, STARTUP_TIMEOUT, Inbox, diag_values, new_domain
+from test_node_harness import (CONFIG, PLAIN_PARAMS, RELIABLE, STARTUP_TIMEOUT, Inbox,
+                               diag_values, new_domain, ros_value)
 
 N_EL = 40
 #: After the reset the state is the static equilibrium of the discrete equations (the same
@@ -59,10 +60,11 @@ def finite(msg) -> bool:
 def test_non_finite_state_resets_to_static_and_reports_error(value):
     ctx = Context()
     rclpy.init(context=ctx, domain_id=new_domain())
+    plain = [a for k, v in PLAIN_PARAMS.items() for a in ("-p", f"{k}:={ros_value(v)}")]
     node = RiserNode(context=ctx, cli_args=["--ros-args", "--params-file", str(CONFIG), "-p",
                                             f"solver.n_elements:={N_EL}", "-p",
                                             "node.diagnostics_rate:=10.0", "-p",
-                                            "recording.enabled:=false"])
+                                            "recording.enabled:=false", *plain])
     probe = Node("probe", context=ctx)
     outputs = {topic: Inbox() for topic in ("displacements", "bending_moments", "tension",
                                             "riser_marker")}
@@ -108,7 +110,8 @@ def test_non_finite_state_resets_to_static_and_reports_error(value):
         assert "non-finite" in errors[0]["message"]
         assert all(d["solver resets total"] == "1" for d in after[after.index(errors[0]):])
         # every output after the fault is the static state of the configured current
-        cfg = load_config(CONFIG, overrides=[f"solver.n_elements={N_EL}"])
+        cfg = load_config(CONFIG, overrides=[f"solver.n_elements={N_EL}",
+                                             *(f"{k}={v}" for k, v in PLAIN_PARAMS.items())])
         ref = Riser(cfg).static_state().displacement
         scale = np.abs(ref).max()
         for _, msg in disp.items[n_before:]:

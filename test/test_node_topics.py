@@ -18,13 +18,14 @@ from visualization_msgs.msg import Marker
 
 from riser_ros.model import load_config, Riser
 from riser_ros.model.current_field import CurrentField
-from test_node_harness import (CONFIG, LATCHED, STARTUP_TIMEOUT, Client, NodeProcess,
-                               diag_values, new_domain, warm_up)
+from test_node_harness import (CONFIG, LATCHED, PLAIN_PARAMS, STARTUP_TIMEOUT, Client,
+                               NodeProcess, diag_values, new_domain, warm_up)
 
 N_EL = 40
 RTF = 4.0
 RAMP = 3.0
-PARAMS = {"solver.n_elements": N_EL, "current.speed": 0.0, "node.realtime_factor": RTF,
+PARAMS = {**PLAIN_PARAMS, "solver.n_elements": N_EL, "current.speed": 0.0,
+          "node.realtime_factor": RTF,
           "flow.ramp_time": RAMP, "node.diagnostics_rate": 5.0}
 
 

@@ -16,11 +16,11 @@ from geometry_msgs.msg import Vector3Stamped
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from test_node_harness import (STARTUP_TIMEOUT, Client, NodeProcess, diag_values, new_domain,
-                               warm_up)
+from test_node_harness import (PLAIN_PARAMS, STARTUP_TIMEOUT, Client, NodeProcess,
+                               diag_values, new_domain, warm_up)
 
 LENGTH = 13.12
-PARAMS = {"solver.n_elements": 20, "fluid.gravity": 0.0, "current.speed": 0.0,
+PARAMS = {**PLAIN_PARAMS, "solver.n_elements": 20, "fluid.gravity": 0.0, "current.speed": 0.0,
           "node.realtime_factor": 4.0, "node.diagnostics_rate": 5.0}
 
 

@@ -36,7 +36,7 @@ from riser_ros.recording.repair import repair_recording
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "config" / "riser.yaml"
-SIM = ["--set", "solver.n_elements=6", "--set", "solver.dt=0.005",
+SIM = ["--set", "viv.enabled=false", "--set", "solver.n_elements=6", "--set", "solver.dt=0.005",
        "--set", "recording.chunk_size=2048", "--duration", "1", "--sample-rate", "10",
        "--current", "0.8,30@0.3", "--flow", "0.0001@0.6", "--quiet", "--record", "--json"]
 SEED = 20261215

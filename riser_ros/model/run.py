@@ -165,7 +165,9 @@ def run_simulation(cfg: Config, duration: float, events: list[InputEvent] = (),
 
 
 def summarise(cfg: Config, result: RunResult) -> dict:
-    """The ``riser sim --json`` summary [SI]: every key always present. In-line and cross-flow
+    """The ``riser sim --json`` summary [SI]: every key always present (``viv`` names the VIV
+    model, its coefficient set and drag amplification, null without VIV; ``mean_top_tension_N``
+    the wall top tension averaged over the analysed samples). In-line and cross-flow
     are relative to the local current averaged over the samples after the transient; the
     statistics (and the maxima of bending moment and stress) use the samples of
     :func:`~riser_ros.model.response.statistics_window` (``analysis.transient``, at most half
@@ -177,7 +179,10 @@ def summarise(cfg: Config, result: RunResult) -> dict:
     keep = slice(window.start, None)
     sample_dt = float(np.median(np.diff(result.time))) if result.time.size > 1 else result.dt
     riser = Riser(cfg)
-    modes = response_modes(riser, cfg.riser.top_tension, float(result.flow_rate[keep].mean()))
+    # the modes at the run's mean top tension (a top spring raises it as the riser bows)
+    top = float(result.tension[keep, -1, 1].mean()) if result.time.size else \
+        cfg.riser.top_tension
+    modes = response_modes(riser, top, float(result.flow_rate[keep].mean()))
     stats = summarise_response(result.displacement[keep, :, :2],
                                result.current[keep].mean(axis=0), modes, sample_dt,
                                cfg.riser.outer_diameter, 0.0, riser.props.transverse_mass)
@@ -193,5 +198,11 @@ def summarise(cfg: Config, result: RunResult) -> dict:
     m = np.hypot(result.bending_moment[keep, :, 0], result.bending_moment[keep, :, 1])
     summary["max_bending_moment_Nm"] = float(m.max())
     summary["max_stress_Pa"] = float(result.stress[keep].max())
+    summary["mean_top_tension_N"] = top
+    v = cfg.viv
+    summary["viv"] = {"model": v.model if v.enabled else None,
+                      "coefficients": (v.coefficients if v.enabled and
+                                       v.model == "synchronisation" else None),
+                      "drag_amplification": v.drag_amplification if v.enabled else None}
     summary["warnings"] = list(result.warnings) + list(window.warnings)
     return summary
