@@ -7,7 +7,9 @@ state for the sweep's duration with no input events (the case's current, flow an
 are its config), and returns a :class:`CaseResult` dict: the ``riser sim --json`` summary
 (:func:`~riser_ros.model.run.summarise`), the fatigue damage per node and hot spot
 (:func:`~riser_ros.analysis.fatigue.fatigue_of_arrays`, the same count as ``riser fatigue``
-on the case's recording), and, with a recording directory, the MCAP path. A case that
+on the case's recording), with VIV on its VIV response metrics
+(:func:`~riser_ros.analysis.viv_response.viv_response_of_run`), and, with a recording
+directory, the MCAP path. A case that
 raises (divergence, a refused value, a non-finite state) returns status ``failed`` with the
 error, so the sweep goes on. Only ``wall_s`` and ``realtime_factor`` depend on the machine.
 """
@@ -21,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ..analysis.viv_response import viv_response_of_run
 from ..model.config import from_dict
 from ..model.run import RunResult, run_simulation, summarise
 
@@ -88,6 +91,8 @@ def run_case(task: dict) -> dict:
         out["warnings"] += [m for m in dict.fromkeys(str(w.message) for w in caught)
                             if m not in out["warnings"]]
         out.update(_fatigue(cfg, result))
+        out["viv_response"] = (viv_response_of_run(cfg, result).as_dict() if cfg.viv.enabled
+                               else None)
         if task.get("record_dir"):
             out["recording"] = _record(cfg, result, f"case_{task['index']:04d}",
                                        task["record_dir"])

@@ -4,8 +4,9 @@
 probability, the case's largest current speed ``speed_ms`` [m/s] and direction
 ``direction_deg`` [deg], one column per varied override (its value in the case's config),
 the scalar ``riser sim --json`` keys (``max_rms_a_over_d_crossflow``, ...), the worst node's
-fatigue life, and per node the damage rate [1/year] and life [year] (lists; in the CSV as
-JSON text). :func:`long_term_fatigue` weighs each case's damage rate per node and hot spot by
+fatigue life, per node the damage rate [1/year] and life [year] (lists; in the CSV as
+JSON text), and with VIV the case's VIV response metrics as ``viv_<metric>`` columns
+(:class:`~riser_ros.analysis.viv_response.VivResponse`). :func:`long_term_fatigue` weighs each case's damage rate per node and hot spot by
 its probability of occurrence: D_lt = sum_i p_i D_i [1/year], worst hot spot per node, life =
 1 / (DFF D_lt) [year]. Failed cases are left out and their probability reported as missing.
 """
@@ -77,6 +78,9 @@ def case_rows(sweep: Sweep, results: list[dict], configs: list[dict | None]) -> 
         else:
             row.update(min_life_years=None, worst_elevation_m=None,
                        damage_rate_per_year=None, life_years=None)
+        for k, v in (res.get("viv_response") or {}).items():
+            row[f"viv_{k}"] = v
+        row["mean_top_tension_N"] = res.get("mean_top_tension_N")
         row["warnings"] = "; ".join(res.get("warnings", []))
         row["recording"] = res.get("recording")
         rows.append(row)
@@ -131,7 +135,7 @@ def write_tables(rows: list[dict], out: Path) -> tuple[Path, Path]:
     """``out/results.parquet`` (pyarrow; lists as list<double>) and ``out/results.csv``."""
     import pyarrow as pa
     import pyarrow.parquet as pq
-    columns = list(rows[0]) if rows else []
+    columns = list(dict.fromkeys(c for r in rows for c in r))   # every row's, in order
     data = {}
     for c in columns:
         values = [r.get(c) for r in rows]
