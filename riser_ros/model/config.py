@@ -231,6 +231,15 @@ class VivConfig(Section):
                                        "running RMS amplitude")
     rms_window: float = declare(10.0, "s", "window of the running RMS amplitude A/D",
                                 "(0, 1e6]")
+    monitor_enabled: bool = declare(True, "-", "live mode monitor: the viv_state topic (dominant "
+                                    "cross-flow and in-line mode, frequency, largest RMS A/D), "
+                                    "its /diagnostics and its recording; read from the output "
+                                    "displacements, so with any VIV model or none")
+    monitor_window: float = declare(10.0, "s", "rolling window of the mode monitor, in "
+                                    "simulated time (memory: 16 n_nodes x window x "
+                                    "node.publish_rate / 0.75 bytes)", "(0, 300]")
+    monitor_rate: float = declare(1.0, "Hz", "viv_state rate, per simulated second (at most "
+                                  "the output rate node.publish_rate)", "(0, 1000]")
 
 
 @dataclass(frozen=True)

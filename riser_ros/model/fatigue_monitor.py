@@ -21,6 +21,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .cadence import TIME_SLACK, Cadence
 from .config import Config
 from .effective_tension import LineProperties
 from .fatigue import SECONDS_PER_YEAR, StreamingDamage, hot_spot_angles, thickness_factor
@@ -28,8 +29,6 @@ from .sn_curves import SNCurve, dnv_curve, user_curve
 
 __all__ = ["HotSpots", "curve_of", "FatigueState", "FatigueMonitor"]
 
-#: Slack when comparing a simulated time with the next update time [s] (well below a step).
-_TIME_SLACK = 1e-9
 #: Samples held before they are counted even without an update (the count does not depend on
 #: when it runs), so a caller that never updates holds bounded memory [-].
 _MAX_BLOCK = 4096
@@ -131,7 +130,7 @@ class FatigueMonitor:
         self.dff = float(f.dff)
         self._counter = StreamingDamage((n_nodes, self.spots.n_points), self.curve)
         self._block: list[tuple[np.ndarray, np.ndarray]] = []   # (wall (n,), moments (n, 2))
-        self._next = float(start)
+        self._cadence = Cadence(self.period, start)
         self._history: deque[tuple[float, np.ndarray]] = deque([(float(start),
                                                                 self._counter.damage.copy())])
 
@@ -174,17 +173,16 @@ class FatigueMonitor:
 
     def due(self, time: float) -> bool:
         """Whether an update is due at simulated time ``time`` [s]."""
-        return time >= self._next - _TIME_SLACK
+        return self._cadence.due(time)
 
     def update(self, time: float) -> FatigueState:
         """Count the samples added since the last update; the state at ``time`` [s]."""
         self._flush()
-        while self._next <= time + _TIME_SLACK:
-            self._next += self.period
+        self._cadence.advance(time)
         damage = self._counter.damage
         hist = self._history
         hist.append((float(time), damage.copy()))
-        while len(hist) > 2 and hist[1][0] <= time - self.window + _TIME_SLACK:
+        while len(hist) > 2 and hist[1][0] <= time - self.window + TIME_SLACK:
             hist.popleft()
         t0, d0 = hist[0]
         span = time - t0

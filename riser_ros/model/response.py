@@ -96,17 +96,22 @@ def response_modes(riser, top_tension: float | None = None, flow_rate: float = 0
 @dataclass(frozen=True)
 class DirectionSummary:
     """Statistics of one direction: max_displacement_m [m], max_rms_a_over_d [-] (None with
-    fewer than MIN_SAMPLES samples), dominant_frequency_hz [Hz] and dominant_mode [-]
-    (1-based; both None with too few samples or an RMS below STILL_RMS_OVER_D)."""
+    fewer than MIN_SAMPLES samples) and the node where it is, max_rms_node [-] (0-based, None
+    with it), dominant_frequency_hz [Hz] and dominant_mode [-] (1-based; both None with too
+    few samples or an RMS below STILL_RMS_OVER_D)."""
 
     max_displacement_m: float
     max_rms_a_over_d: float | None
     dominant_frequency_hz: float | None
     dominant_mode: int | None
+    max_rms_node: int | None = None
 
     def as_dict(self) -> dict:
-        """Plain floats and ints, for JSON."""
-        return asdict(self)
+        """The four statistics of ``riser sim --json`` as plain floats and ints (the node
+        index, which the live mode monitor reports as an elevation, left out)."""
+        out = asdict(self)
+        del out["max_rms_node"]
+        return out
 
 
 def _directions(current, n_nodes: int) -> np.ndarray:
@@ -198,11 +203,14 @@ def summarise_direction(signal: np.ndarray, modes: Modes, dt: float, diameter: f
     peak = float(np.abs(x).max())
     if x.shape[0] < MIN_SAMPLES:
         return DirectionSummary(peak, None, None, None)
-    rms = float(x.std(axis=0).max() / diameter)
+    nodal = x.std(axis=0)
+    node = int(np.argmax(nodal))
+    rms = float(nodal[node] / diameter)
     if not rms >= STILL_RMS_OVER_D:
-        return DirectionSummary(peak, rms, None, None)
+        return DirectionSummary(peak, rms, None, None, node)
     energy = modal_energies(x, modes, mass_per_length)
-    return DirectionSummary(peak, rms, dominant_frequency(x, dt), int(np.argmax(energy)) + 1)
+    return DirectionSummary(peak, rms, dominant_frequency(x, dt), int(np.argmax(energy)) + 1,
+                            node)
 
 
 def summarise_response(displacements: np.ndarray, current, modes: Modes, dt: float,
