@@ -6,7 +6,9 @@ time itself, for the node the simulated time of the last /clock logged before th
 tick logs /clock with the tick's ROS time, the same log time as its outputs). Every recorded
 output sample is compared with the replayed state at its simulated time, and every recorded
 fatigue update with a :class:`~riser_ros.model.fatigue_monitor.FatigueMonitor` fed the replayed
-outputs of the recorded ticks (a recording without fatigue updates compares none).
+outputs of the recorded ticks (a recording without fatigue updates compares none), and every
+recorded ``viv_state`` update with a :class:`~riser_ros.model.viv_monitor.VivMonitor` fed the
+replayed displacements of the recorded ticks (none in a recording made before the topic).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 from ..model import Simulator
 from ..model.config import config_from_yaml
 from ..model.fatigue_monitor import FatigueMonitor
+from ..model.viv_monitor import VivMonitor
 from ..recording import read_config_text, read_recording, read_run_metadata
 from ..recording import run_format as rf
 from ..recording.cdr import decode_clock, decode_multiarray
@@ -29,7 +32,7 @@ from ..recording.inputs import INPUT_TOPICS, apply_input, decode_input
 MAX_ADVANCE_S = 600.0
 
 #: Output topics compared, by their last name component, and the replayed quantity.
-COMPARED = ("displacements", "bending_moments", "tension", "fatigue")
+COMPARED = ("displacements", "bending_moments", "tension", "fatigue", "viv_state")
 
 
 @dataclass
@@ -77,6 +80,9 @@ def replay(path, progress: bool = False) -> ReplayReport:
     # the node and riser sim record fatigue updates only with fatigue.enabled
     monitor = (FatigueMonitor(cfg, sim.riser.n_nodes, start=sim.time) if cfg.fatigue.enabled
                else None)
+    # and viv_state updates only with viv.monitor_enabled (older recordings: none at all)
+    viv = (VivMonitor(cfg, sim.riser, start=sim.time) if cfg.viv.monitor_enabled
+           else None)
     dt = sim.dt
     report = ReplayReport(source=source)
     peak: dict[str, float] = {}
@@ -117,11 +123,18 @@ def replay(path, progress: bool = False) -> ReplayReport:
             continue  # an output without its tick's clock: cannot be placed in time
         advance_to(at)
         recorded = decode_multiarray(rec.message).values
-        if monitor is None and name == "fatigue":
+        if (monitor is None and name == "fatigue") or (viv is None and name == "viv_state"):
             continue
         if name == "tension" and monitor is not None:   # one per tick: what the node counted
             monitor.add(sim.wall_tension, sim.bending_moments)
-        mine = monitor.update(sim.time).as_array() if name == "fatigue" else _replayed(sim, name)
+        if name == "fatigue":
+            mine = monitor.update(sim.time).as_array()
+        elif name == "viv_state":
+            mine = viv.update(sim.time, sim.current).as_array()
+        else:
+            mine = _replayed(sim, name)
+        if name == "displacements" and viv is not None:  # one per tick: what the node watched
+            viv.add(sim.time, mine)
         if recorded.shape != mine.shape:
             raise ValueError(f"{rec.topic}: recorded shape {recorded.shape} differs from the "
                              f"replayed {mine.shape}")

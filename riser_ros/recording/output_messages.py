@@ -2,7 +2,7 @@
 
 :class:`OutputEncoder` turns the arrays of one sample into the serialized messages of the
 output topics of :mod:`.run_format` (/clock, displacements, bending_moments, tension,
-riser_marker, fatigue), with the layouts the node publishes. The node publishes these bytes
+riser_marker, fatigue, viv_state), with the layouts the node publishes. The node publishes these bytes
 as they are (rclpy publishes serialized messages) and hands the same bytes to its recorder;
 :class:`~.run_recorder.RunRecorder` encodes offline runs with it. No ROS needed.
 """
@@ -17,10 +17,11 @@ from .cdr import MarkerEncoder, encode_clock, encode_multiarray
 __all__ = ["OutputEncoder", "messages_of_outputs"]
 
 
-def messages_of_outputs(with_clock: bool, with_fatigue: bool) -> int:
+def messages_of_outputs(with_clock: bool, with_fatigue: bool, with_viv: bool = False) -> int:
     """Messages :meth:`OutputEncoder.encode` makes of one sample [-]: displacements,
-    moments, tension and the marker, with /clock and the fatigue update when given."""
-    return 4 + int(with_clock) + int(with_fatigue)
+    moments, tension and the marker, with /clock, the fatigue update and the VIV state when
+    given."""
+    return 4 + int(with_clock) + int(with_fatigue) + int(with_viv)
 
 
 class OutputEncoder:
@@ -50,12 +51,15 @@ class OutputEncoder:
     def encode(self, displacement: np.ndarray, moments: np.ndarray, effective: np.ndarray,
                wall: np.ndarray, stamp_ns: int, marker_scale: float = 1.0,
                sim_time_ns: int | None = None,
-               fatigue: np.ndarray | None = None) -> list[tuple[str, bytes]]:
+               fatigue: np.ndarray | None = None,
+               viv_state: np.ndarray | None = None) -> list[tuple[str, bytes]]:
         """(topic, bytes) in publishing order: /clock at ``sim_time_ns`` [ns] when given;
         displacements (n, 3) [m], bending moments (n, 2) [N m], tension (n, 2) from the
         effective and wall tension (n,) [N]; the marker stamped ``stamp_ns`` [ns] with points
         (s u, s v, z + s w) [m], s = ``marker_scale``; the fatigue update (n, 3) (rate
-        [1/year], damage [-], angle [deg]) when given. Topic names as in run_format."""
+        [1/year], damage [-], angle [deg]) when given; the VIV state (2, 4) (rows crossflow,
+        inline; mode [-], frequency [Hz], RMS A/D [-], elevation [m]) when given. Topic names
+        as in run_format."""
         d = np.asarray(displacement, float)
         points = d * marker_scale
         points[:, 2] += self.elevation
@@ -67,4 +71,6 @@ class OutputEncoder:
         out.append(("riser_marker", self._marker.encode(stamp_ns, self.frame_id, points)))
         if fatigue is not None:
             out.append(("fatigue", self.array("fatigue", np.asarray(fatigue, float))))
+        if viv_state is not None:
+            out.append(("viv_state", self.array("viv_state", np.asarray(viv_state, float))))
         return out

@@ -80,9 +80,12 @@ def _messages_in(method: str, args: tuple, kwargs: dict) -> int:
     """How many messages a call records (for the drop count) [-]."""
     if method == "write_outputs":
         return messages_of_outputs(kwargs.get("sim_time_ns") is not None,
-                                   kwargs.get("fatigue") is not None)
+                                   kwargs.get("fatigue") is not None,
+                                   kwargs.get("viv_state") is not None)
     if method == "write_output_block":     # (the fatigue updates it may add not counted)
-        return len(args[0]) * messages_of_outputs(kwargs.get("sim_time_ns") is not None, False)
+        viv = sum(v is not None for v in kwargs.get("viv_state") or ())
+        return len(args[0]) * messages_of_outputs(kwargs.get("sim_time_ns") is not None,
+                                                  False) + viv
     if method == "write_encoded":
         return len(args[1])
     return 0 if method == "count_fatigue" else 1

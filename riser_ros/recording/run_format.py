@@ -8,8 +8,9 @@ rosbag2 Jazzy writes into ``offered_qos_profiles`` (rmw policy names such as ``k
 :mod:`.qos` turns into the YAML text.
 
 Float64MultiArray layouts: ``dim[0]`` is the outer dimension (label :data:`NODE_LABEL`, size
-n_nodes, stride = total size), ``dim[1]`` the inner one (the topic's column label, size =
-stride = number of columns), ``data_offset`` 0.
+n_nodes, stride = total size; for ``viv_state`` label :data:`VIV_ROW_LABEL`, size 2),
+``dim[1]`` the inner one (the topic's column label, size = stride = number of columns),
+``data_offset`` 0.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ from dataclasses import dataclass
 
 __all__ = ["Qos", "Topic", "INPUT_QOS", "OUTPUT_QOS", "LATCHED_QOS", "DEFAULT_QOS", "TOPICS",
            "INPUTS", "OUTPUTS", "topic", "NODE_LABEL", "DISPLACEMENT_LABEL", "MOMENT_LABEL",
-           "TENSION_LABEL", "PROFILE_LABEL", "FATIGUE_LABEL", "RUN_METADATA_NAME", "CONFIG_ATTACHMENT_NAME",
+           "TENSION_LABEL", "PROFILE_LABEL", "FATIGUE_LABEL", "VIV_ROW_LABEL",
+           "VIV_STATE_LABEL", "RUN_METADATA_NAME", "CONFIG_ATTACHMENT_NAME",
            "KEY_NAME", "KEY_PACKAGE_VERSION", "KEY_CONFIG", "KEY_NODE_ELEVATIONS",
            "KEY_RUN_NAME", "KEY_SOURCE", "KEY_SIM_EPOCH_NS", "SOURCE_OFFLINE", "SOURCE_NODE",
            "RISER_MARKER", "marker_width"]
@@ -61,6 +63,9 @@ MOMENT_LABEL = "mx_my"                # [N m]
 TENSION_LABEL = "effective_wall"      # [N]
 PROFILE_LABEL = "z_cx_cy"             # [m, m/s, m/s]
 FATIGUE_LABEL = "rate_damage_angle"   # [1/year, -, deg]
+#: viv_state, a 2 x 4 array: its rows (``dim[0].label``) and columns (``dim[1].label``).
+VIV_ROW_LABEL = "crossflow_inline"
+VIV_STATE_LABEL = "mode_frequency_rmsad_elevation"   # [-, Hz, -, m]
 
 
 @dataclass(frozen=True)
@@ -95,6 +100,9 @@ TOPICS = (
     Topic("fatigue", "std_msgs/msg/Float64MultiArray", OUTPUT_QOS, False,
           (NODE_LABEL, FATIGUE_LABEL), "n x 3: damage rate at the worst hot spot [1/year], "
           "damage there since the start [-], the hot spot's angle from x [deg]"),
+    Topic("viv_state", "std_msgs/msg/Float64MultiArray", OUTPUT_QOS, False,
+          (VIV_ROW_LABEL, VIV_STATE_LABEL), "2 x 4: rows crossflow, inline; dominant mode [-], "
+          "its frequency [Hz], largest nodal RMS A/D [-], that node's elevation [m]"),
     Topic("node_elevations", "std_msgs/msg/Float64MultiArray", LATCHED_QOS, False,
           (NODE_LABEL,), "n: z [m]"),
     Topic("riser_marker", "visualization_msgs/msg/Marker", OUTPUT_QOS, False, (),

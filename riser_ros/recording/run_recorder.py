@@ -166,16 +166,19 @@ class RunRecorder:
     def write_outputs(self, log_time_ns: int, displacement: np.ndarray, moments: np.ndarray,
                       effective: np.ndarray, wall: np.ndarray, marker_scale: float = 1.0,
                       stamp_ns: int | None = None, sim_time_ns: int | None = None,
-                      fatigue: np.ndarray | None = None) -> bool:
+                      fatigue: np.ndarray | None = None,
+                      viv_state: np.ndarray | None = None) -> bool:
         """One output sample, written as one unit (all its messages or none): displacements
         (n, 3) [m], moments (n, 2) [N m], effective and wall tension (n,) [N], the marker
         (points (s u, s v, z + s w) [m] for ``marker_scale`` s, header stamp ``stamp_ns``
         [ns], default the log time), as the node publishes them, and, when ``sim_time_ns``
         [ns] is given, the /clock sample of the tick first; then the fatigue update (n, 3)
-        (rate [1/year], damage [-], angle [deg]) when the tick made one."""
+        (rate [1/year], damage [-], angle [deg]) when the tick made one, and the VIV state
+        (2, 4) (:meth:`~riser_ros.model.viv_monitor.VivState.as_array`) when it made one."""
         stamp = log_time_ns if stamp_ns is None else stamp_ns
         return self.write_encoded(log_time_ns, self._encoder.encode(
-            displacement, moments, effective, wall, stamp, marker_scale, sim_time_ns, fatigue))
+            displacement, moments, effective, wall, stamp, marker_scale, sim_time_ns, fatigue,
+            viv_state))
 
     def write_encoded(self, log_time_ns: int, messages) -> bool:
         """One output sample already encoded (:class:`~.output_messages.OutputEncoder`:
@@ -192,12 +195,12 @@ class RunRecorder:
         self._monitor = FatigueMonitor(config, self._elevation.size, start=start)
 
     def write_output_block(self, log_time_ns, time_s, displacement, moments, effective,
-                           wall, sim_time_ns=None) -> bool:
+                           wall, sim_time_ns=None, viv_state=None) -> bool:
         """K output samples, each as :meth:`write_outputs` writes one: log times (K,) [ns],
         simulated times (K,) [s], displacements (K, n, 3) [m], moments (K, n, 2) [N m],
-        effective and wall tension (K, n) [N], /clock times (K,) [ns] or None; with
-        :meth:`count_fatigue` each sample is counted and a due update written with it. True
-        if every sample was queued."""
+        effective and wall tension (K, n) [N], /clock times (K,) [ns] or None, VIV states
+        (K entries, each (2, 4) or None) or None; with :meth:`count_fatigue` each sample is
+        counted and a due update written with it. True if every sample was queued."""
         ok = True
         monitor = self._monitor
         for k in range(len(log_time_ns)):
@@ -207,7 +210,8 @@ class RunRecorder:
             ok &= self.write_outputs(int(log_time_ns[k]), displacement[k], moments[k],
                                      effective[k], wall[k],
                                      sim_time_ns=None if sim_time_ns is None
-                                     else int(sim_time_ns[k]), fatigue=fatigue)
+                                     else int(sim_time_ns[k]), fatigue=fatigue,
+                                     viv_state=None if viv_state is None else viv_state[k])
         return ok
 
     def write_clock(self, log_time_ns: int, sim_time_ns: int) -> None:

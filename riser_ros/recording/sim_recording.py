@@ -2,7 +2,9 @@
 
 The samples are already held by the run's :class:`~riser_ros.model.run.RunResult`; they are
 handed to the recorder in blocks of :data:`BLOCK` (and before every input event, and at the
-end). With ``recording.writer: process`` the encoding and writing happen in the recorder's own
+end). With ``viv.monitor_enabled`` the live mode monitor
+(:class:`~riser_ros.model.viv_monitor.VivMonitor`, cheap) runs here on every sample and its
+updates go with their samples. With ``recording.writer: process`` the encoding and writing happen in the recorder's own
 process; ``auto`` keeps them in a writer thread here (see
 :mod:`.recorder_process`).
 """
@@ -14,6 +16,7 @@ import numpy as np
 from ..model.config import Config
 from ..model.run import InputEvent, RunResult
 from ..model.simulator import Simulator
+from ..model.viv_monitor import VivMonitor
 from .recorder_process import RecorderProcess, open_run_recorder
 from .run_recorder import RunRecorder, run_name, stamp_ns
 from .status import RecorderStatus
@@ -47,6 +50,8 @@ class SimRecording:
         self._result: RunResult | None = None
         self._first = 0          # first sample not handed over yet
         self._next = 0           # one past the last sample filled
+        self._viv: VivMonitor | None = None
+        self._viv_states: dict[int, np.ndarray] = {}   # sample index -> viv_state (2, 4)
 
     def _record_inputs(self, sim: Simulator, t_ns: int) -> None:
         rec = self.recorder
@@ -65,10 +70,12 @@ class SimRecording:
         if res is None or i1 <= i0:
             return
         t = res.time[i0:i1]
+        viv = [self._viv_states.pop(i, None) for i in range(i0, i1)]
         self.recorder.write_output_block(
             [stamp_ns(v) for v in t], t, res.displacement[i0:i1], res.bending_moment[i0:i1],
             res.tension[i0:i1, :, 0], res.tension[i0:i1, :, 1],
-            sim_time_ns=[int(round(v * 1e9)) for v in t])
+            sim_time_ns=[int(round(v * 1e9)) for v in t],
+            viv_state=viv if any(v is not None for v in viv) else None)
         self._first = i1
 
     def on_sample(self, sim: Simulator, result: RunResult, i: int) -> None:
@@ -76,6 +83,13 @@ class SimRecording:
         if self._result is None:
             self._result = result
             self._record_inputs(sim, stamp_ns(result.time[i]))
+            if self._cfg.viv.monitor_enabled:
+                self._viv = VivMonitor(self._cfg, sim.riser, start=float(result.time[i]))
+        if self._viv is not None:
+            state = self._viv.sample(float(result.time[i]), result.displacement[i],
+                                     result.current[i])
+            if state is not None:
+                self._viv_states[i] = state.as_array()
         self._next = i + 1
         if self._next - self._first >= BLOCK:
             self.flush()
