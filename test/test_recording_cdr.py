@@ -36,7 +36,7 @@ CONFIG = HERE.parent / "config" / "riser.yaml"
 # (label of a multiarray topic, shape) of the arrays compared; (0,) and (0, 3): empty data
 ARRAYS = [("displacements", (41, 3)), ("displacements", (2, 3)), ("bending_moments", (7, 2)),
           ("tension", (101, 2)), ("node_elevations", (5,)), ("node_elevations", (0,)),
-          ("current_profile", (3, 3)), ("current_profile", (0, 3))]
+          ("current_profile", (3, 3)), ("current_profile", (0, 3)), ("viv_state", (2, 4))]
 SCALARS = [0.0, -1.25e-7, 3.5e6, float("inf")]
 VECTORS = [(0.75, -0.125, 2.0, 12_000_000_345, ""), (0.3, 0.0, 0.0, 0, "w"),
            (-1.0, 2.5, 0.0, 1_700_000_000_123_456_789, "world_frame")]
@@ -72,6 +72,7 @@ def rclpy_messages() -> list:
         labels = rf.topic(name).labels
         msg = m.multiarray(shape[0], shape[1] if len(shape) > 1 else None,
                            labels[1] if len(labels) > 1 else "")
+        msg.layout.dim[0].label = labels[0]      # "node", or viv_state's row label
         out.append(m.fill(msg, _values(shape, k)))
     out += [Float64(data=v) for v in SCALARS]
     for x, y, z, stamp, frame in VECTORS:

@@ -4,7 +4,8 @@ Per period (1 / node.diagnostics_rate): the achieved real-time factor (simulated
 over wall time elapsed), the wall time per solver step [us] (mean, p50, p99, max over the
 ticks, each tick's time divided by its steps), overrun steps, input ages, rejected inputs by
 reason, solver resets and the recording state; with live fatigue, the worst node's damage rate
-and predicted life. Level ERROR when the solver had to reset in the period, WARN on overruns or
+and predicted life; with the mode monitor, the dominant cross-flow and in-line mode, their
+frequencies and the largest RMS A/D with its elevation. Level ERROR when the solver had to reset in the period, WARN on overruns or
 rejections in the period, an achieved real-time factor below 0.9 x the target, or a predicted
 fatigue life below ``fatigue.warn_life_years``, else OK.
 """
@@ -16,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from ..model.viv_monitor import ROWS
 
 STATUS_NAME = "riser_node: solver"
 HARDWARE_ID = "riser_ros"
@@ -124,6 +127,19 @@ def add_fatigue(values: dict, level: bytes, text: str, state, elevation: np.ndar
         return level, text
     return _warn(level, text, f"fatigue life {life:.3g} years at z = {float(elevation[j]):.4g}"
                               f" m, below {warn_life_years:g}")
+
+
+def add_viv(values: dict, state) -> None:
+    """Add the mode monitor's last update (a :class:`~riser_ros.model.viv_monitor.VivState`)
+    to ``values``: per direction the dominant mode, its frequency [Hz], the largest RMS A/D
+    and that node's elevation [m]; and the simulated time the window spans [s]."""
+    for name in ROWS:
+        row = state.row(name)
+        values.update({f"viv {name} mode": row["mode"],
+                       f"viv {name} frequency [Hz]": row["frequency_hz"],
+                       f"viv {name} max RMS A/D": row["rms_a_over_d"],
+                       f"viv {name} max RMS elevation [m]": row["elevation_m"]})
+    values["viv window [s]"] = state.span_s
 
 
 def _fmt(v) -> str:

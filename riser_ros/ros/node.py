@@ -38,6 +38,7 @@ from ..model.hydrodynamics import configured_current
 from ..model.input_guard import RejectionCounter, guarded
 from ..model.pacing import Pacer
 from ..model.plausibility import implausibility
+from ..model.viv_monitor import VivMonitor, VivState
 from ..recording.output_messages import OutputEncoder
 from ..recording.recorder_process import RecorderProcess, open_run_recorder
 from ..recording.run_recorder import SOURCE_NODE, RunRecorder, run_name
@@ -84,11 +85,15 @@ class RiserNode(Node):
         self._fatigue = (FatigueMonitor(self._cfg, n, start=self._sim.time)
                          if self._cfg.fatigue.enabled else None)
         self._fatigue_state: FatigueState | None = None
+        self._viv = (VivMonitor(self._cfg, self._sim.riser, start=self._sim.time)
+                     if self._cfg.viv.monitor_enabled else None)
+        self._viv_state: VivState | None = None
         self._pub_disp = create_publisher(self, "displacements")
         self._pub_moment = create_publisher(self, "bending_moments")
         self._pub_tension = create_publisher(self, "tension")
         self._pub_fatigue = (create_publisher(self, "fatigue") if self._fatigue is not None
                              else None)
+        self._pub_viv = create_publisher(self, "viv_state") if self._viv is not None else None
         self._pub_marker = create_publisher(self, "riser_marker")
         self._pub_elev = create_publisher(self, "node_elevations")
         self._pub_diag = create_publisher(self, "/diagnostics")
@@ -96,7 +101,7 @@ class RiserNode(Node):
         self._update_clock_publisher()
         self._pub_of = {"displacements": self._pub_disp, "bending_moments": self._pub_moment,
                         "tension": self._pub_tension, "riser_marker": self._pub_marker,
-                        "fatigue": self._pub_fatigue}
+                        "fatigue": self._pub_fatigue, "viv_state": self._pub_viv}
 
         create_subscriptions(self, self._input)
 
@@ -240,9 +245,10 @@ class RiserNode(Node):
         now = self.get_clock().now().nanoseconds  # one log time for the whole sample
         scale = self._params.displacement_scale
         fatigue = self._update_fatigue(tw, moments)
+        viv = self._update_viv(disp)
         # /clock is encoded (and recorded) even when not published: replay places the inputs
         # by the simulated time of each tick
-        msgs = self._out.encode(disp, moments, te, tw, stamp_ns, scale, sim_ns, fatigue)
+        msgs = self._out.encode(disp, moments, te, tw, stamp_ns, scale, sim_ns, fatigue, viv)
         for name, data in msgs:
             pub = self._pub_clock if name == "/clock" else self._pub_of[name]
             if pub is not None:
@@ -258,6 +264,16 @@ class RiserNode(Node):
         if state is None:
             return None
         self._fatigue_state = state
+        return state.as_array()
+
+    def _update_viv(self, disp):
+        """Feed the mode monitor this sample; its update (2, 4) when one is due."""
+        if self._viv is None:
+            return None
+        state = self._viv.sample(self._sim.time, disp, self._sim.current)
+        if state is None:
+            return None
+        self._viv_state = state
         return state.as_array()
 
     def _on_diagnostics(self) -> None:
@@ -303,6 +319,8 @@ class RiserNode(Node):
         if self._fatigue_state is not None:
             level, text = diag.add_fatigue(values, level, text, self._fatigue_state, self._z,
                                            self._cfg.fatigue.warn_life_years)
+        if self._viv_state is not None:
+            diag.add_viv(values, self._viv_state)
         if self._recording_error is not None:
             level = diag.DiagnosticStatus.ERROR
             stopped = f"recording stopped: {self._recording_error}"
