@@ -10,7 +10,7 @@ sim --json`` (:func:`~riser_ros.model.response.summarise_direction`, the one imp
 - the dominant mode: the natural mode (1-based) with the largest mean modal strain energy of
   the fluctuation about the window's mean (weighted least squares on the mode shapes of
   :func:`~riser_ros.model.response.response_modes` at the configured top tension and flow
-  rate, computed once);
+  rate, computed once, at the first update with enough samples);
 - its frequency: the peak of the Welch spectrum of the component's fluctuation summed over
   the nodes (the component's spectrum, not the modal coordinate's), refined by a parabola;
   the sample spacing is the window's mean spacing;
@@ -31,12 +31,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .cadence import TIME_SLACK, Cadence
 from .config import Config
+from .modes import Modes
 from .response import MIN_SAMPLES, response_modes, split_directions, summarise_direction
+
+if TYPE_CHECKING:
+    from .riser import Riser
 
 __all__ = ["ROWS", "COLUMNS", "VivState", "VivMonitor"]
 
@@ -90,7 +95,7 @@ class VivMonitor:
     :meth:`update` when :meth:`due`).
     """
 
-    def __init__(self, cfg: Config, riser, start: float = 0.0) -> None:
+    def __init__(self, cfg: Config, riser: Riser, start: float = 0.0) -> None:
         v = cfg.viv
         self.window = float(v.monitor_window)
         self.spacing = _MIN_SPACING / float(cfg.node.publish_rate)
@@ -98,7 +103,9 @@ class VivMonitor:
         self.elevation = np.asarray(riser.z, dtype=float).copy()
         self.diameter = float(riser.props.outer_diameter)
         self.mass_per_length = float(riser.props.transverse_mass)
-        self.modes = response_modes(riser, cfg.riser.top_tension, cfg.flow.rate)
+        self._riser = riser
+        self._modes_at = (cfg.riser.top_tension, cfg.flow.rate)
+        self._modes: Modes | None = None
         n = self.elevation.size
         self._xy = np.zeros((self.capacity, n, 2))
         self._t = np.zeros(self.capacity)
@@ -106,6 +113,14 @@ class VivMonitor:
         self._count = 0          # samples held
         self._last = -math.inf   # time of the last sample kept [s]
         self._cadence = Cadence(1.0 / float(v.monitor_rate), start)
+
+    @property
+    def modes(self) -> Modes:
+        """The modes the dominant mode is chosen among (computed at the first update that
+        needs them, not at start-up: an eigensolution of the mesh)."""
+        if self._modes is None:
+            self._modes = response_modes(self._riser, *self._modes_at)
+        return self._modes
 
     @property
     def samples(self) -> int:
