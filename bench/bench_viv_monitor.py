@@ -5,9 +5,9 @@
 
 The Delta Flume riser (config/riser.yaml) in VIV at 0.6 m/s (dt = 0.5 ms) is run once for
 window + 2 s, sampled at node.publish_rate (50 Hz); those samples are then fed to fresh
-monitors. Prints the medians over the repeats of: the first update, which computes the modes
-(once per run) [ms]; one sample added [us]; one later update over a full window [ms] (5 per
-repeat, after a warm-up); the share of one core the monitor takes at 50 samples and
+monitors. Prints the medians over the repeats of: the monitor's construction, which computes
+the modes (once per run) [ms]; one sample added [us]; one update over a full window [ms] (5
+per repeat, after a warm-up); the share of one core the monitor takes at 50 samples and
 viv.monitor_rate updates per simulated second at real time [%]. numpy's BLAS threads matter
 on a loaded machine: compare with OPENBLAS_NUM_THREADS=1.
 """
@@ -47,15 +47,14 @@ def main() -> None:
     VivMonitor(cfg, sim.riser).update(0.0, samples[0][2])   # warm up (scipy's first calls)
     build, add, update = [], [], []
     for _ in range(args.repeats):
+        t0 = time.perf_counter()
         mon = VivMonitor(cfg, sim.riser)
+        build.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         for t, d, _ in samples:
             mon.add(t, d)
         add.append((time.perf_counter() - t0) / len(samples))
         t, _, c = samples[-1]
-        t0 = time.perf_counter()
-        mon.update(t, c)
-        build.append(time.perf_counter() - t0)
         for _ in range(5):
             t0 = time.perf_counter()
             state = mon.update(t, c)
@@ -64,7 +63,7 @@ def main() -> None:
     share = rate * a + cfg.viv.monitor_rate * u
     print(f"{args.elements} elements, window {args.window:g} s ({state.samples} samples at "
           f"{rate:g} Hz), medians of {args.repeats}:")
-    print(f"  first update (with the modes) {b * 1e3:.1f} ms; add {a * 1e6:.2f} us per sample; "
+    print(f"  construction (the modes) {b * 1e3:.1f} ms; add {a * 1e6:.2f} us per sample; "
           f"update {u * 1e3:.2f} ms (fastest {min(update) * 1e3:.2f} ms)")
     print(f"  at {rate:g} samples and {cfg.viv.monitor_rate:g} update per simulated second, "
           f"real time: {share * 100:.3f} % of one core")

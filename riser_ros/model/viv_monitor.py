@@ -10,7 +10,7 @@ sim --json`` (:func:`~riser_ros.model.response.summarise_direction`, the one imp
 - the dominant mode: the natural mode (1-based) with the largest mean modal strain energy of
   the fluctuation about the window's mean (weighted least squares on the mode shapes of
   :func:`~riser_ros.model.response.response_modes` at the configured top tension and flow
-  rate, computed once, at the first update with enough samples);
+  rate, computed once, when the monitor is made);
 - its frequency: the peak of the Welch spectrum of the component's fluctuation summed over
   the nodes (the component's spectrum, not the modal coordinate's), refined by a parabola;
   the sample spacing is the window's mean spacing;
@@ -103,9 +103,8 @@ class VivMonitor:
         self.elevation = np.asarray(riser.z, dtype=float).copy()
         self.diameter = float(riser.props.outer_diameter)
         self.mass_per_length = float(riser.props.transverse_mass)
-        self._riser = riser
-        self._modes_at = (cfg.riser.top_tension, cfg.flow.rate)
-        self._modes: Modes | None = None
+        # at construction, not at the first update: a running node must not stall a tick
+        self.modes: Modes = response_modes(riser, cfg.riser.top_tension, cfg.flow.rate)
         n = self.elevation.size
         self._xy = np.zeros((self.capacity, n, 2))
         self._t = np.zeros(self.capacity)
@@ -113,14 +112,6 @@ class VivMonitor:
         self._count = 0          # samples held
         self._last = -math.inf   # time of the last sample kept [s]
         self._cadence = Cadence(1.0 / float(v.monitor_rate), start)
-
-    @property
-    def modes(self) -> Modes:
-        """The modes the dominant mode is chosen among (computed at the first update that
-        needs them, not at start-up: an eigensolution of the mesh)."""
-        if self._modes is None:
-            self._modes = response_modes(self._riser, *self._modes_at)
-        return self._modes
 
     @property
     def samples(self) -> int:
