@@ -150,6 +150,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
     if status is not None and (status.error or status.dropped):
         summary["recording_error"] = status.error
         summary["recording_dropped"] = status.dropped
+    failed = status is not None and status.error is not None
+    if failed and not Path(summary["recording"]).exists():
+        summary["recording"] = None            # removed: it held no whole tick
     text = [f"riser sim: {summary['duration_s']:.3f} s simulated in {summary['steps']} steps, "
             f"{summary['wall_s']:.2f} s wall ({summary['realtime_factor']:.1f}x real time)",
             f"  statistics skip the first {summary['transient_s']:.3g} s"]
@@ -164,6 +167,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
     if summary["recording"]:
         text.append(f"  recording: {summary['recording']}")
     _emit(args, summary, "\n".join(text))
+    if failed:   # the run is printed, but what it was asked to record is not all there
+        print(f"riser sim: error: the recording failed: {status.error}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -102,8 +102,10 @@ def test_rejected_input_leaves_the_simulator_as_it_was(delta_flume, label, actio
 
 def test_divergent_flow_is_beyond_the_true_divergence(delta_flume) -> None:
     """The 'flow at divergence' input above is beyond the model's own U_cd (the true T_e is
-    below the top tension), and 0.99 of the model's U_cd is accepted."""
-    sim = Simulator(delta_flume.replace(**{"solver.n_elements": 30}))
+    below the top tension), and 0.99 of the model's U_cd is accepted in still water (under the
+    configured 0.5 m/s band current its static state is beyond yield: refused, see
+    test_static_admission.py)."""
+    sim = Simulator(delta_flume.replace(**{"solver.n_elements": 30, "current.speed": 0.0}))
     a_i = math.pi * delta_flume.riser.inner_diameter**2 / 4
     assert divergent_flow(sim) > sim.riser.critical_flow_speed() * a_i
     sim.set_flow_rate(0.99 * sim.riser.critical_flow_speed() * a_i, ramp_time=0.0)

@@ -23,9 +23,11 @@ from ..model import Config, Riser, load_config
 from ..recording import (IncompleteRecordingError, Salvage, is_complete, read_config_text,
                          read_recording, read_run_metadata, recording_files,
                          recording_summary)
-from ..recording.cdr import CdrError, MultiArrayDecoder, decode_float64, decode_vector3_stamped
+from ..recording.cdr import CdrError, MultiArrayDecoder
+from ..recording.inputs import INPUT_TOPICS, decode_input
 from ..recording.run_format import (CONFIG_ATTACHMENT_NAME, KEY_CONFIG, KEY_NODE_ELEVATIONS,
                                     RUN_METADATA_NAME)
+from .input_admission import admit_inputs
 from .progress import TextProgress
 
 __all__ = ["OUTPUT_COLUMNS", "Series", "Recovery", "Dataset",
@@ -35,7 +37,6 @@ __all__ = ["OUTPUT_COLUMNS", "Series", "Recovery", "Dataset",
 #: M_x, M_y [N m]; tension effective, wall [N]; live fatigue damage rate [1/year], damage [-],
 #: hot-spot angle [deg].
 OUTPUT_COLUMNS = {"displacements": 3, "bending_moments": 2, "tension": 2, "fatigue": 3}
-_SCALAR_INPUTS = ("flow_rate", "top_tension")
 _PROGRESS_EVERY = 2048
 #: The most a row buffer preallocates from the message counts of a summary [bytes]: the counts
 #: are read from the file, so a damaged one must not size an allocation (the buffer doubles).
@@ -105,6 +106,8 @@ class Dataset:
     metadata: dict[str, str]
     read_s: float
     warnings: list[str] = field(default_factory=list)
+    #: recorded inputs left out because the node rejected them, per reason [-]
+    inputs_rejected: dict[str, int] = field(default_factory=dict)
 
     @property
     def n_nodes(self) -> int:
@@ -167,11 +170,12 @@ class _Collector:
         self.wanted = wanted
         self.rows: dict[str, _Rows] = {}
         self.decoders = {key: MultiArrayDecoder() for key in OUTPUT_COLUMNS}
-        self.profile_decoder = MultiArrayDecoder()
         self.inputs: dict[str, list[tuple[int, object]]] = {"current": [], "flow_rate": [],
                                                             "top_tension": [],
                                                             "vessel_offset": []}
         self.profiles: list[tuple[int, np.ndarray]] = []
+        #: every input as recorded: (log time [ns], topic key, decoded fields)
+        self.received: list[tuple[int, str, object]] = []
         self.elevation: np.ndarray | None = None
         self.counts: dict[str, int] = {}
         self.rejected: dict[str, int] = {}
@@ -197,14 +201,8 @@ class _Collector:
                     rows = self.rows[key] = _Rows(self.expected.get(topic, 1024))
                 if values.ndim != 2 or values.shape[1] != cols or not rows.append(t_ns, values):
                     self._reject(key)
-            elif key in ("current", "vessel_offset"):
-                x, y, _z, _stamp = decode_vector3_stamped(data)
-                self.inputs[key].append((t_ns, (x, y)))
-            elif key in _SCALAR_INPUTS:
-                self.inputs[key].append((t_ns, decode_float64(data)))
-            elif key == "current_profile":
-                table = np.array(self.profile_decoder(data), dtype=float).reshape(-1, 3)
-                self.profiles.append((t_ns, table))
+            elif key in INPUT_TOPICS:    # kept once the node's decision is known
+                self.received.append((t_ns, key, decode_input(key, data)))
             elif key == "node_elevations" and self.elevation is None:
                 self.elevation = np.array(MultiArrayDecoder()(data), dtype=float).ravel()
         except (CdrError, ValueError):
@@ -384,6 +382,13 @@ def load_dataset(source: str | os.PathLike[str], *,
         raise ValueError(f"output topics disagree on the number of nodes: {sorted(shapes)}")
     n_nodes = shapes.pop() if shapes else None
     elevation, z_source = _elevation(col, meta, cfg, n_nodes, warnings)
+    accepted, rejected, unchecked = admit_inputs(cfg, col.received)
+    if unchecked:
+        warnings.append(unchecked)
+    if rejected:
+        warnings.append(f"{sum(rejected.values())} recorded inputs left out, as the node "
+                        f"rejected them ({', '.join(f'{k} {v}' for k, v in rejected.items())})")
+    _hold_accepted(col, accepted)
     inputs: dict[str, Series] = {}
     for key, items in col.inputs.items():
         if items:
@@ -391,4 +396,17 @@ def load_dataset(source: str | os.PathLike[str], *,
             inputs[key] = Series(times, np.array([v for _, v in items], dtype=float))
     profiles = [((t - t0) * 1e-9, table) for t, table in col.profiles]
     return Dataset(str(files.label), t0, cfg, cfg_source, elevation, z_source, outputs, inputs,
-                   profiles, col.counts, recovery, meta, time.perf_counter() - t_start, warnings)
+                   profiles, col.counts, recovery, meta, time.perf_counter() - t_start, warnings,
+                   rejected)
+
+
+def _hold_accepted(col: _Collector, accepted: list[tuple[int, str, object]]) -> None:
+    """The accepted inputs into the collector's series: (x, y) of current and vessel_offset
+    [m/s, m], the scalars, the K x 3 profile tables."""
+    for t_ns, key, fields in accepted:
+        if key in ("current", "vessel_offset"):
+            col.inputs[key].append((t_ns, (float(fields[0]), float(fields[1]))))
+        elif key == "current_profile":
+            col.profiles.append((t_ns, np.asarray(fields[0], dtype=float).reshape(-1, 3)))
+        else:
+            col.inputs[key].append((t_ns, float(fields)))

@@ -209,6 +209,7 @@ def analyse(ds: Dataset, *, transient: float | None = None, transfer_input: str 
     starts = [float(s.time[0]) for s in series if s.time.size]
     ends = [float(s.time[-1]) for s in series if s.time.size]
     s: dict = {"recording": ds.source, "recovery": ds.recovery.as_dict(),
+               "inputs_rejected": dict(ds.inputs_rejected),
                "config_source": ds.config_source, "elevation_source": ds.elevation_source,
                "n_nodes": ds.n_nodes, "start_time_ns": ds.t0_ns,
                "time_span_s": {"start": min(starts, default=0.0), "end": max(ends, default=0.0),

@@ -163,6 +163,10 @@ class CurrentConfig(Section):
     profile_interpolation: str = declare("linear", "-", "profile between its points: linear, "
                                          "or bins (each value held over its bin, edges midway "
                                          "between points)", runtime=True)
+    max_profile_points: int = declare(500, "-", "most points (rows) of a current profile "
+                                      "accepted, from current.profile or the current_profile "
+                                      "topic (beyond: refused, reason too_many_points)",
+                                      "[2, 100000]")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "profile", tuple(self.profile))
@@ -170,6 +174,9 @@ class CurrentConfig(Section):
         object.__setattr__(self, "profile", tuple(float(v) for v in self.profile))
         _check(len(self.profile) % 3 == 0, "current.profile",
                f"must hold (z, c_x, c_y) triples, got {len(self.profile)} values")
+        _check(len(self.profile) <= 3 * self.max_profile_points, "current.profile",
+               f"{len(self.profile) // 3} points beyond current.max_profile_points = "
+               f"{self.max_profile_points}")
         _check(self.profile_interpolation in INTERPOLATIONS, "current.profile_interpolation",
                f"must be one of {', '.join(INTERPOLATIONS)}, got {self.profile_interpolation!r}")
 
@@ -361,6 +368,19 @@ class FatigueConfig(Section):
 
 
 @dataclass(frozen=True)
+class ControlConfig(Section):
+    """Who may control the running node (docs/security.md): with both false, a node on a
+    shared domain can still be fed inputs, but not reset, paused, made to record or
+    reconfigured. Read by the node only."""
+
+    SECTION = "control"
+    services: bool = declare(True, "-", "offer the ~/reset, ~/pause and ~/record services "
+                             "(false: not created)")
+    parameters_writable: bool = declare(True, "-", "accept parameter sets at run time "
+                                        "(false: every set is refused with a reason)")
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration; sections as in the YAML."""
 
@@ -376,6 +396,7 @@ class Config:
     recording: RecordingConfig = field(default_factory=RecordingConfig)
     analysis: AnalysisConfig = field(default_factory=AnalysisConfig)
     fatigue: FatigueConfig = field(default_factory=FatigueConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)
 
     def __post_init__(self) -> None:
         t, limit = self.top, self.top.limit(self.riser.length)

@@ -14,9 +14,12 @@ from .riser import DivergenceError
 #: Rejection reasons: NaN/inf; wrong size or layout; current speed beyond the largest accepted;
 #: internal flow at or beyond divergence; effective tension not positive somewhere; a top
 #: (vessel) offset beyond top.max_offset; a top tension beyond the wall's limit; any other
-#: input the core refuses.
+#: input the core refuses; a static state under the input that is itself implausible (beyond
+#: yield, or a displacement beyond the riser's length: :mod:`.static_admission`); a current
+#: profile of more than current.max_profile_points rows.
 REASONS = ("non_finite", "wrong_size", "absurd_current", "divergence", "tension",
-           "absurd_offset", "absurd_tension", "invalid")
+           "absurd_offset", "absurd_tension", "invalid", "implausible_static_state",
+           "too_many_points")
 
 
 def reason_of(exc: BaseException) -> str:

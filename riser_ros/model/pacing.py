@@ -81,9 +81,10 @@ class Pacer:
         self._owed = 0.0
 
     def restart(self) -> None:
-        """Start counting steps from 0 again (the simulator was reset) and resync."""
+        """Start counting steps from 0 again (the simulator was reset). The clock reference
+        stays: the time a reset takes is owed as any other (bounded by the catch-up limit),
+        so that resets, however many, never stop the simulated time."""
         self.steps = 0
-        self.resync()
 
     def plan(self, now_ns: int) -> TickPlan:
         """The plan for a tick at clock time ``now_ns`` [ns]; the caller runs ``steps`` steps."""
@@ -106,6 +107,18 @@ class Pacer:
         self.dropped_total += dropped
         self.steps += n
         return TickPlan(n, dropped, True)
+
+    def unrun(self, steps: int) -> None:
+        """``steps`` [-] of the last plan were not run (the tick ran out of wall time,
+        :mod:`.tick_budget`): taken back from the step count; in real-time mode they are
+        dropped and counted as overrun, as the catch-up limit's are; as fast as possible they
+        are simply run by the next ticks."""
+        steps = int(steps)
+        if steps <= 0:
+            return
+        self.steps -= steps
+        if not self.as_fast_as_possible:
+            self.dropped_total += steps
 
     def timer_period(self) -> float:
         """Timer period [s]: 0 (fire as fast as possible) when ``realtime_factor`` is 0, else

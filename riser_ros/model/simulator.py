@@ -35,6 +35,7 @@ from .integrator import AlphaParameters, StepOperator, csr_matvec_add
 from .load_hook import INPUT_NAMES, LoadHook, LoadHooks
 from .outputs import bending_moments, fibre_stress, nodal_displacements
 from .riser import DivergenceError, Riser
+from .static_admission import StaticAdmission
 from .statics import StaticState, solve_static
 from .tension_variation import TensionVariation, configured as tension_configured
 from .top_motion import TopMotion, configured as top_motion_configured
@@ -107,6 +108,8 @@ class Simulator:
             self._top = TopMotion(self)
             self.add_hook(self._top)
         self.reset(start)
+        self._admission = StaticAdmission()
+        self.check_static(what="the configured inputs")   # no reset loop from the start
         self._compiled = None
         self._fallback_noted = False
         #: time to compile (or load from Numba's cache) the step kernel [s]
@@ -346,6 +349,7 @@ class Simulator:
         ramp_time = finite_number(ramp_time, "ramp_time")
         if ramp_time < 0:
             raise InputError(f"ramp_time must be >= 0, got {ramp_time}")
+        self.check_static(current=new, what="current")
         before = self._consistent_acceleration()
         if ramp_time > 0:
             start = self._present_field()
@@ -420,6 +424,8 @@ class Simulator:
         check_tension_and_flow(self.riser, top, q, accel)
         if ramp > 0:
             check_tension_and_flow(self.riser, top, self._flow_rate, accel)
+        self.check_static(top_tension=top_tension, flow_rate=q,
+                          what=f"flow rate {q:.6g} m^3/s")
         return q, ramp, accel
 
     def check_top_tension(self, top_tension: float) -> float:
@@ -429,7 +435,36 @@ class Simulator:
                                 self.config.riser.tension_amplitude)
         check_tension_and_flow(self.riser, t - self.config.riser.tension_amplitude,
                                self._flow_rate, self._flow_accel)
+        self.check_static(top_tension=t, what=f"top tension {t:.6g} N")
         return t
+
+    def check_static(self, current=None, top_tension: float | None = None,
+                     flow_rate: float | None = None, drag_coefficient: float | None = None,
+                     what: str = "input") -> None:
+        """Refuse (:class:`~.static_admission.ImplausibleInputError`, reason
+        ``implausible_static_state``) inputs whose static state is implausible: ``current``
+        (a field or any :meth:`set_current` input), wall ``top_tension`` [N], ``flow_rate``
+        [m^3/s], ``drag_coefficient`` [-]; None: the present (a ramp's end) value."""
+        c = self.config.current
+        field = self._field if current is None else CurrentField.from_input(
+            self.riser.z, current, c.z_min, c.z_max, c.profile_interpolation)
+        top = self._top_tension if top_tension is None else top_tension
+        ramp = self._ramps.get("flow")
+        q = (self._flow_rate if ramp is None else float(ramp.end)) if flow_rate is None \
+            else flow_rate
+        p = self.riser.props
+        kd = self._kd if drag_coefficient is None else hyd.drag_factor(
+            p.water_density, drag_coefficient, p.outer_diameter)
+        self._admission.check(self.riser, field, top, p.flow_speed(q), kd, what)
+
+    def band_current_limit(self) -> float:
+        """The largest uniform current [m/s] over the band current.z_min..z_max admitted
+        now (:meth:`~.static_admission.StaticAdmission.band_current_limit`)."""
+        c, p = self.config.current, self.riser.props
+        ramp = self._ramps.get("flow")
+        q = self._flow_rate if ramp is None else float(ramp.end)
+        return self._admission.band_current_limit(self.riser, c.z_min, c.z_max,
+                                                  self._top_tension, p.flow_speed(q), self._kd)
 
     def set_top_tension(self, top_tension: float) -> None:
         """Set the applied wall top tension [N]; a tension that leaves T_e non-positive anywhere
@@ -529,6 +564,8 @@ class Simulator:
         if not changes:
             return
         cfg = self.config.replace(**changes)  # validates ranges
+        self.check_static(drag_coefficient=cfg.hydro.drag_coefficient,
+                          what=f"hydro.drag_coefficient {cfg.hydro.drag_coefficient:.6g}")
         before = self._consistent_acceleration()
         self.config = cfg
         self.riser = Riser(cfg)

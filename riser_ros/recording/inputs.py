@@ -49,11 +49,17 @@ def current_vector(x: float, y: float, z: float) -> tuple[float, float]:
     return float(x), float(y)
 
 
-def current_profile(data: Sequence[float], dims: Sequence[tuple[int, int]]) -> np.ndarray:
+def current_profile(data: Sequence[float], dims: Sequence[tuple[int, int]],
+                    max_points: int | None = None) -> np.ndarray:
     """The K x 3 (z [m], c_x [m/s], c_y [m/s]) table of a current_profile. With dims (size,
     stride) it must be two dimensions (K, 3) matching the data; without, the data length must
-    be a positive multiple of 3 (the core checks the values when the profile is applied)."""
+    be a positive multiple of 3 (the core checks the values when the profile is applied). More
+    than ``max_points`` rows (``current.max_profile_points``) is refused, reason
+    ``too_many_points``, before anything is converted."""
     n = len(data)
+    if max_points is not None and n > 3 * max_points:
+        raise RejectedInput("too_many_points", f"current_profile of {n} values ({n / 3:.0f} "
+                            f"points) beyond current.max_profile_points = {max_points}")
     if dims:
         if len(dims) != 2 or dims[1][0] != 3:
             shape = "x".join(str(size) for size, _ in dims)
@@ -85,7 +91,8 @@ def apply_input(sim, topic: str, value: Any, band: tuple[float, float] | None = 
         sim.set_current(CurrentField.band(length, cx, cy, z_min, z_max))
     elif topic == "current_profile":
         how = c.profile_interpolation if profile_interpolation is None else profile_interpolation
-        sim.set_current(CurrentField.profile(length, current_profile(*value), how))
+        table = current_profile(*value, max_points=c.max_profile_points)
+        sim.set_current(CurrentField.profile(length, table, how))
     elif topic == "flow_rate":
         sim.set_flow_rate(value, ramp_time=flow_ramp_time)
     elif topic == "top_tension":

@@ -33,6 +33,7 @@ from .. import __version__
 from .bag_metadata import TopicEntry, bag_information, metadata_file_yaml, serialized_metadata
 from .chunk_index import install_chunk_index_store
 from .definitions import split_type_name
+from .failed_file import finish_failed
 from .file_series import FileEntry, SplitPolicy, file_name
 from .heap import trim_heap
 from .run_format import CONFIG_ATTACHMENT_NAME, KEY_CONFIG, KEY_NAME, KEY_PACKAGE_VERSION, \
@@ -140,6 +141,7 @@ class Recorder:
         self._drained = False      # set by the writer once it stops taking messages
         self._finished = False
         self._error: BaseException | None = None
+        self._outcome = ""         # what became of the file after an error (failed_file.py)
         # writer-thread state
         self._channels: dict[str, int] = {}
         self._schema_ids: dict[str, int] = {}
@@ -208,7 +210,8 @@ class Recorder:
             path=current, is_open=self.is_open, message_count=self._written,
             bytes_written=self._bytes_closed + (0 if sink is None else sink.bytes_written),
             dropped=self.dropped, queued=len(self._queue),
-            error=None if err is None else f"{type(err).__name__}: {err}")
+            error=None if err is None else f"{type(err).__name__}: {err}"
+            + (f"; {self._outcome}" if self._outcome else ""))
 
     def add_topic(self, topic: str, type_name: str, qos: Any = None) -> None:
         """Declare a topic: one channel (cdr) with its schema, QoS and type hash.
@@ -308,6 +311,7 @@ class Recorder:
         except BaseException as exc:  # noqa: BLE001 - any failure stops the recording
             self._error = exc
             self._close_sink()
+            self._outcome = self._finish_failed()
             self._drain_after_error()
         finally:
             self._drained = True
@@ -485,6 +489,17 @@ class Recorder:
         except Exception as exc:  # noqa: BLE001 - keep the first error
             if self._error is None:
                 self._error = exc
+
+    def _finish_failed(self) -> str:
+        """After a write error: the current file finished to its last whole tick, or removed
+        if it holds none (:mod:`.failed_file`); what became of it."""
+        if self._dir is None:
+            return ""
+        paths = [self._dir / f.relative_path for f in list(self._files)]
+        try:
+            return finish_failed(paths[-1], paths[:-1])
+        except Exception as exc:  # noqa: BLE001 - the first error is the one reported
+            return f"{paths[-1].name} left as it was ({type(exc).__name__}: {exc})"
 
     def _drain_after_error(self) -> None:
         main = threading.main_thread()

@@ -200,6 +200,8 @@ class RepairResult:
         lost = [f"{f.source.name if f.source else '?'}: "
                 f"{f.report.bytes_total - f.report.bytes_recovered + f.report.bytes_skipped} "
                 f"of {f.report.bytes_total} bytes ({f.report.stop_reason})"
+                + (f", {f.report.partial_tick_messages} messages of a cut tick dropped"
+                   if f.report.partial_tick_messages else "")
                 for f in self.files if not f.report.complete]
         topics = ", ".join(f"{t} {n}" for t, n in sorted(counts.items())) or "none"
         return (f"riser repair: {self.directory}: {total} messages in {len(self.files)} "
@@ -216,6 +218,7 @@ class RepairResult:
                            "bytes_total": f.report.bytes_total,
                            "bytes_recovered": f.report.bytes_recovered,
                            "chunks_skipped": f.report.chunks_skipped,
+                           "partial_tick_messages": f.report.partial_tick_messages,
                            "stop_reason": f.report.stop_reason} for f in self.files]}
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = ["Qos", "Topic", "INPUT_QOS", "OUTPUT_QOS", "LATCHED_QOS", "DEFAULT_QOS", "TOPICS",
-           "INPUTS", "OUTPUTS", "topic", "NODE_LABEL", "DISPLACEMENT_LABEL", "MOMENT_LABEL",
+           "INPUTS", "OUTPUTS", "TICK_TOPICS", "topic", "NODE_LABEL", "DISPLACEMENT_LABEL", "MOMENT_LABEL",
            "TENSION_LABEL", "PROFILE_LABEL", "FATIGUE_LABEL", "RUN_METADATA_NAME", "CONFIG_ATTACHMENT_NAME",
            "KEY_NAME", "KEY_PACKAGE_VERSION", "KEY_CONFIG", "KEY_NODE_ELEVATIONS",
            "KEY_RUN_NAME", "KEY_SOURCE", "KEY_SIM_EPOCH_NS", "SOURCE_OFFLINE", "SOURCE_NODE",
@@ -67,7 +67,9 @@ FATIGUE_LABEL = "rate_damage_angle"   # [1/year, -, deg]
 class Topic:
     """One topic: name relative to the node's namespace ("/" first: absolute), ``pkg/msg/Type``,
     QoS, whether the node subscribes (input) or publishes (output), the Float64MultiArray
-    labels per axis (() for other types) and the units."""
+    labels per axis (() for other types) and the units; ``per_tick``: an output that is part
+    of a tick's sample, written with the tick as one unit (every tick, or in some ticks as
+    fatigue), which salvage and repair keep whole (:mod:`.whole_ticks`)."""
 
     name: str
     type_name: str
@@ -75,6 +77,7 @@ class Topic:
     is_input: bool
     labels: tuple[str, ...] = ()
     units: str = ""
+    per_tick: bool = True
 
 
 TOPICS = (
@@ -96,14 +99,17 @@ TOPICS = (
           (NODE_LABEL, FATIGUE_LABEL), "n x 3: damage rate at the worst hot spot [1/year], "
           "damage there since the start [-], the hot spot's angle from x [deg]"),
     Topic("node_elevations", "std_msgs/msg/Float64MultiArray", LATCHED_QOS, False,
-          (NODE_LABEL,), "n: z [m]"),
+          (NODE_LABEL,), "n: z [m]", per_tick=False),
     Topic("riser_marker", "visualization_msgs/msg/Marker", OUTPUT_QOS, False, (),
           "LINE_STRIP of the deflected shape [m]"),
-    Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", OUTPUT_QOS, False),
+    Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", OUTPUT_QOS, False,
+          per_tick=False),
     Topic("/clock", "rosgraph_msgs/msg/Clock", OUTPUT_QOS, False, (), "simulated time [ns]"),
 )
 INPUTS = tuple(t for t in TOPICS if t.is_input)
 OUTPUTS = tuple(t for t in TOPICS if not t.is_input)
+#: The outputs of a tick's sample (/clock, displacements, ..., fatigue when due).
+TICK_TOPICS = tuple(t for t in OUTPUTS if t.per_tick)
 _BY_NAME = {t.name: t for t in TOPICS}
 
 

@@ -26,6 +26,7 @@ from .bounded_reader import (BoundedStream, DamagedRecordingError, chunk_records
                              read_record)
 from .decoding import Decoder, MessageDecoder, RecordedMessage
 from .sources import open_source
+from .whole_ticks import WholeTicks
 
 __all__ = ["SalvageReport", "Salvage", "salvage_report"]
 
@@ -39,7 +40,10 @@ class SalvageReport:
     bytes_recovered: end of the last complete record [bytes]; stop_reason: why reading stopped
     ("" if complete); chunks_skipped / bytes_skipped: damaged chunks (CRC or zstd failure,
     framing intact) that were stepped over and their size [bytes] (included in
-    bytes_recovered, which counts how far reading got).
+    bytes_recovered, which counts how far reading got); partial_tick_messages: messages of
+    ticks that the cut or a damaged chunk may have left incomplete, dropped so that the run
+    holds whole ticks only (:mod:`.whole_ticks`; counted in neither messages_recovered nor
+    topic_counts).
     """
 
     complete: bool
@@ -51,6 +55,11 @@ class SalvageReport:
     stop_reason: str
     chunks_skipped: int = 0
     bytes_skipped: int = 0
+    partial_tick_messages: int = 0
+
+
+#: Yielded by the record reader where a damaged chunk was stepped over.
+_BREAK = object()
 
 
 @dataclass
@@ -132,6 +141,7 @@ class Salvage:
                     state.skipped_bytes += bounded.tell() - start
                     state.first_skip = state.first_skip or f"at byte {start}: {exc}"
                     state.end = bounded.tell()
+                    yield _BREAK
                     continue
                 what = "damaged chunk" if opcode == Opcode.CHUNK else "record"
                 state.reason = f"{what} at byte {start}: {exc}"
@@ -166,22 +176,33 @@ class Salvage:
             state.attachments.append(record)
 
     def records(self) -> Iterator[tuple[Schema | None, Channel, Message]]:
-        """Recovered (schema, channel, Message record) in file order, undecoded; :attr:`report`
-        is set once the iteration ends."""
+        """Recovered (schema, channel, Message record) in file order, undecoded, whole ticks
+        only (:mod:`.whole_ticks`); :attr:`report` is set once the iteration ends."""
         self._state = _State()
         state = self._state
+        ticks = WholeTicks()
+
+        def counted(items):
+            for item in items:
+                state.messages += 1
+                topic = item[1].topic
+                state.topic_counts[topic] = state.topic_counts.get(topic, 0) + 1
+                yield item
         with open_source(self._source) as stream:
             stream.seek(0, 2)
             total = stream.tell()
             stream.seek(0)
             for message in self._message_records(stream):
+                if message is _BREAK:
+                    ticks.discontinuity()
+                    continue
                 channel = state.channels.get(message.channel_id)
                 if channel is None:
                     state.reason = f"message on unknown channel {message.channel_id}"
                     break
-                state.messages += 1
-                state.topic_counts[channel.topic] = state.topic_counts.get(channel.topic, 0) + 1
-                yield state.schemas.get(channel.schema_id), channel, message
+                item = (state.schemas.get(channel.schema_id), channel, message)
+                yield from counted(ticks.feed(item, channel.topic, message.log_time))
+        yield from counted(ticks.end(cut=not state.complete or bool(state.reason)))
         reason = state.reason
         if state.skipped:
             reason = "; ".join(filter(None, (
@@ -189,7 +210,8 @@ class Salvage:
                         f"bytes (the first {state.first_skip})")))
         self.report = SalvageReport(state.complete and not reason, state.chunks,
                                     state.messages, dict(state.topic_counts), total,
-                                    state.end, reason, state.skipped, state.skipped_bytes)
+                                    state.end, reason, state.skipped, state.skipped_bytes,
+                                    ticks.dropped)
 
     def messages(self, topics: Iterable[str] | None = None, *, decoder: Decoder = "raw"
                  ) -> Iterator[RecordedMessage]:

@@ -78,6 +78,45 @@ class Period:
     first: bool = True   # the period from start-up (discovery, the first ticks): not paced
 
 
+class PaceWindow:
+    """The achieved real-time factor measured between tick starts, not diagnostics times.
+
+    A tick steps the model up to the clock reading at its start, so the simulated time
+    advanced between two tick starts over the wall time between them is the pace, exact up to
+    one step; between two diagnostics times it would be off by the ticks that fall on either
+    side (a diagnostics period shorter than a tick period holds no tick at all). A window
+    runs from the last tick judged to the latest tick; when no tick has come for
+    ``stall_after`` [s] the window ends now instead, so a stalled node still shows its pace.
+    """
+
+    def __init__(self) -> None:
+        self._mark: tuple[float, float] | None = None    # (wall [s], simulated [s])
+        self._last: tuple[float, float] | None = None
+
+    def tick(self, wall: float, sim_time: float) -> None:
+        """A tick that started at wall time ``wall`` [s] left the model at ``sim_time`` [s]."""
+        self._last = (wall, sim_time)
+        if self._mark is None:
+            self._mark = self._last
+
+    def restart(self) -> None:
+        """Forget the window (a pause, a change of pace): the next tick starts a new one."""
+        self._mark = self._last = None
+
+    def take(self, now: float, sim_time: float, stall_after: float) -> float | None:
+        """The real-time factor [-] of the window ending now (wall ``now`` [s], the model at
+        ``sim_time`` [s]), or None when it spans no time yet; the next window starts there."""
+        if self._mark is None or self._last is None:
+            return None
+        end = self._last if now - self._last[0] <= stall_after else (now, sim_time)
+        span = end[0] - self._mark[0]
+        if span <= 0.0:
+            return None
+        rtf = (end[1] - self._mark[1]) / span
+        self._mark = end
+        return rtf
+
+
 def level_of(resets: int, overruns: int, rejections: int) -> bytes:
     """ERROR if the solver reset in the period, WARN on overruns or rejections, else OK."""
     if resets:
@@ -126,6 +165,21 @@ def add_fatigue(values: dict, level: bytes, text: str, state, elevation: np.ndar
                               f" m, below {warn_life_years:g}")
 
 
+def add_callback_faults(values: dict, level: bytes, text: str, period: dict[str, int],
+                        total: dict[str, int], last: str | None) -> tuple[bytes, str]:
+    """Add the callback exceptions (:mod:`.callback_faults`) to ``values``: in the period,
+    totals per kind and the last one; WARN (unless already ERROR) when any came in the
+    period. Returns the level and the summary text."""
+    n = sum(period.values())
+    values["callback errors in period"] = n
+    for kind, count in total.items():
+        values[f"callback errors {kind}"] = count
+    values["last callback error"] = last or "none"
+    if not n:
+        return level, text
+    return _warn(level, text, f"{n} callback errors (the last: {last})")
+
+
 def _fmt(v) -> str:
     if isinstance(v, float):
         return f"{v:.6g}"
@@ -143,10 +197,13 @@ def status_array(stamp, level: bytes, message: str, values: dict) -> DiagnosticA
     return arr
 
 
-def summary_message(level: bytes, resets: int, overruns: int, rejections: int) -> str:
-    """A one-line summary for the status message."""
+def summary_message(level: bytes, resets: int, overruns: int, rejections: int,
+                    reset_cause: str | None = None) -> str:
+    """A one-line summary for the status message; ``reset_cause``: why the solver was last
+    reset (a non-finite or an implausible state)."""
     if level == DiagnosticStatus.ERROR:
-        return f"solver state became non-finite: reset to static ({resets}x in the period)"
+        cause = reset_cause or "solver state became non-finite"
+        return f"{cause}: reset to static ({resets}x in the period)"
     parts = []
     if overruns:
         parts.append(f"{overruns} overrun steps dropped")

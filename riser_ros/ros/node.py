@@ -38,14 +38,18 @@ from ..model.hydrodynamics import configured_current
 from ..model.input_guard import RejectionCounter, guarded
 from ..model.pacing import Pacer
 from ..model.plausibility import implausibility
+from ..model.tick_budget import run_within
 from ..recording.output_messages import OutputEncoder
-from ..recording.recorder_process import RecorderProcess, open_run_recorder
-from ..recording.run_recorder import SOURCE_NODE, RunRecorder, run_name
+from ..recording.recorder_process import open_run_recorder
+from ..recording.run_recorder import SOURCE_NODE, run_name
 from . import diagnostics as diag
 from . import messages as m
 from . import shutdown
+from .callback_faults import CallbackFaults, refuse_service
 from .interface import create_publisher, create_subscriptions
 from .node_parameters import ParameterBridge
+from .parameter_service import GuardedParameterService
+from .recording_control import RecordingControl
 from .parameters import CURRENT_KEYS
 
 #: Shortest interval [s] between two repeated warnings.
@@ -60,7 +64,10 @@ class RiserNode(Node):
     """The riser digital twin node; topics, services and parameters as in docs/interfaces.md."""
 
     def __init__(self, **kwargs) -> None:
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(NODE_NAME, start_parameter_services=False, **kwargs)
+        #: exceptions of every callback: logged and counted, never the end of the node
+        self.callback_faults = CallbackFaults(self.get_logger(), self.context.ok)
+        self._parameter_service = GuardedParameterService(self, self.callback_faults)
         self._params = ParameterBridge(self)
         self._cfg = self._params.declare()
         self._sim = Simulator(self._cfg)
@@ -71,12 +78,18 @@ class RiserNode(Node):
                             nd.publish_rate)
         self._steps = diag.StepTimer()
         self._period = diag.Period(sim0=self._sim.time)
+        self._pace = diag.PaceWindow()
         self._rejections = RejectionCounter()
         self._resets = 0
+        self._reset_cause: str | None = None
+        self._reset_requests = 0      # ~/reset calls [-]
+        self._changes = 0             # inputs and parameter changes applied [-]
+        self._last_reset: tuple[float, int] | None = None
         self._paused = False
         self._input_ns: dict[str, int] = {}
-        self._recorder: RunRecorder | RecorderProcess | None = None
-        self._recording_error: str | None = None
+        self._recording = RecordingControl(self._open_recorder,
+                                           lambda rec: rec.write_elevations(self._now_ns()),
+                                           self._now_ns, self.get_logger())
         self._use_sim_time = bool(self.get_parameter("use_sim_time").value)
 
         # the outputs are published as the CDR bytes the recording stores (one encoding)
@@ -98,23 +111,24 @@ class RiserNode(Node):
                         "tension": self._pub_tension, "riser_marker": self._pub_marker,
                         "fatigue": self._pub_fatigue}
 
-        create_subscriptions(self, self._input)
+        guard = self.callback_faults.guard
+        create_subscriptions(self, guard("subscription", self._input))
 
-        self.create_service(Trigger, "~/reset", self._srv_reset)
-        self.create_service(SetBool, "~/pause", self._srv_pause)
-        self.create_service(SetBool, "~/record", self._srv_record)
+        if self._cfg.control.services:   # false: no one on the domain may reset, pause, record
+            for srv, name, fn in ((Trigger, "~/reset", self._srv_reset),
+                                  (SetBool, "~/pause", self._srv_pause),
+                                  (SetBool, "~/record", self._srv_record)):
+                self.create_service(srv, name, guard("service", fn, name, refuse_service))
 
         self._tick_timer = None
         self._diag_timer = None
         self._restart_tick_timer()
         self._restart_diag_timer()
-        self._params.watch()
-        if self._cfg.recording.enabled:
-            ok, text = self._start_recording()
-            self.get_logger().info(text) if ok else self.get_logger().error(text)
+        self._params.watch(self.callback_faults)
         self._msg_elev = m.fill(m.multiarray(n), self._z)
         self._emit(self._pub_elev, self._msg_elev)
-        self._record(lambda rec, now: rec.write_elevations(now))
+        if self._cfg.recording.enabled:   # here, not on the worker: the first tick is recorded
+            self._recording.start_now()
 
     # -- state accessed by the parameter bridge -----------------------------------------------
     @property
@@ -131,6 +145,7 @@ class RiserNode(Node):
         """Apply a validated runtime parameter change (from the parameter bridge)."""
         sim = self._sim
         self._cfg = new
+        self._changes += 1
         if {"hydro.drag_coefficient", "hydro.added_mass_coefficient"} & changed:
             sim.set_coefficients(drag_coefficient=new.hydro.drag_coefficient,
                                  added_mass_coefficient=new.hydro.added_mass_coefficient)
@@ -147,6 +162,7 @@ class RiserNode(Node):
         if {"node.publish_rate", "node.realtime_factor", "node.max_catchup_steps"} & changed:
             nd = new.node
             self._pacer.configure(nd.realtime_factor, nd.max_catchup_steps, nd.publish_rate)
+            self._pace.restart()
             self._restart_tick_timer()
         if "node.diagnostics_rate" in changed:
             self._restart_diag_timer()
@@ -161,13 +177,15 @@ class RiserNode(Node):
         if self._tick_timer is not None:
             self.destroy_timer(self._tick_timer)
         period = 1.0 / self._cfg.node.publish_rate if self._paused else self._pacer.timer_period()
-        self._tick_timer = self.create_timer(period, self._on_tick)
+        self._tick_timer = self.create_timer(
+            period, self.callback_faults.guard("timer", self._on_tick, "tick"))
 
     def _restart_diag_timer(self) -> None:
         if self._diag_timer is not None:
             self.destroy_timer(self._diag_timer)
-        self._diag_timer = self.create_timer(1.0 / self._cfg.node.diagnostics_rate,
-                                             self._on_diagnostics)
+        self._diag_timer = self.create_timer(
+            1.0 / self._cfg.node.diagnostics_rate,
+            self.callback_faults.guard("timer", self._on_diagnostics, "diagnostics"))
 
     def _update_clock_publisher(self) -> None:
         want = self._cfg.node.publish_clock and not self._use_sim_time
@@ -180,29 +198,42 @@ class RiserNode(Node):
     def _on_tick(self) -> None:
         if self._paused:
             return
-        self._steps.started(time.monotonic())
+        started = time.monotonic()
+        self._steps.started(started)
         now = self.get_clock().now().nanoseconds
         if now == 0 and not self._pacer.as_fast_as_possible:
             return  # use_sim_time and no /clock yet
         plan = self._pacer.plan(now)
+        publish, ran = plan.publish, plan.steps
         if plan.steps:
             t0 = time.perf_counter()
             try:
                 with np.errstate(over="ignore", invalid="ignore"):  # reported as a reset
-                    self._sim.step(plan.steps)
+                    # at most one timer period of wall time: the executor stays responsive
+                    ran = run_within(self._sim.step, plan.steps, 1.0 / self._cfg.node.publish_rate)
             except NonFiniteStateError as exc:
                 self._solver_reset(str(exc))
                 return
-            self._steps.add(time.perf_counter() - t0, plan.steps)
+            self._steps.add(time.perf_counter() - t0, ran)
+            if ran < plan.steps:
+                self._pacer.unrun(plan.steps - ran)
+                publish = not self._pacer.as_fast_as_possible
+                if not self._pacer.as_fast_as_possible:
+                    self.get_logger().warn(
+                        f"overrun: {plan.steps - ran} steps dropped (the tick used its "
+                        f"{1e3 / self._cfg.node.publish_rate:.3g} ms)",
+                        throttle_duration_sec=LOG_THROTTLE)
+        self._pace.tick(started, self._sim.time)
         if plan.dropped:
             self.get_logger().warn(f"overrun: {plan.dropped} steps dropped (more than "
                                    f"node.max_catchup_steps = {self._pacer.max_catchup_steps} "
                                    "owed in one tick)", throttle_duration_sec=LOG_THROTTLE)
-        if plan.publish:
+        if publish:
             self._publish_outputs()
 
     def _solver_reset(self, why: str) -> None:
         self._resets += 1
+        self._reset_cause = why
         self.get_logger().error(f"{why}: resetting to the static state",
                                 throttle_duration_sec=LOG_THROTTLE)
         self._sim.reset()
@@ -270,8 +301,11 @@ class RiserNode(Node):
         rejected = self._rejections.take_period()
         n_rej = sum(rejected.values())
         now_ns = self.get_clock().now().nanoseconds
+        nd = self._cfg.node
+        # judged between tick starts (a period may hold no tick); None: no tick to judge yet
+        paced = self._pace.take(now_wall, sim.time, 2.0 / nd.publish_rate + 1.0 / nd.diagnostics_rate)
         values = {
-            "realtime factor achieved": (sim.time - per.sim0) / wall,
+            "realtime factor achieved": (sim.time - per.sim0) / wall if paced is None else paced,
             "realtime factor target": pacer.realtime_factor,
             "simulated time [s]": sim.time,
             "paused": self._paused,
@@ -282,6 +316,7 @@ class RiserNode(Node):
             "longest interval between ticks [ms]": stats["tick_gap_max_ms"],
             "overrun steps in period": dropped, "overrun steps total": pacer.dropped_total,
             "solver resets in period": resets, "solver resets total": self._resets,
+            "reset requests total": self._reset_requests,
         }
         for topic in ("current", "current_profile", "flow_rate", "top_tension",
                       "vessel_offset"):
@@ -294,18 +329,20 @@ class RiserNode(Node):
         values.update({"flow rate [m^3/s]": sim.flow_rate, "top tension [N]": sim.top_tension,
                        "top displacement x [m]": float(top_x),
                        "top displacement y [m]": float(top_y),
-                       "recording": self._recording_state()})
+                       "recording": self._recording.state()})
         level = diag.level_of(resets, dropped, n_rej)
-        text = diag.summary_message(level, resets, dropped, n_rej)
-        if not self._paused and not per.first:
-            level, text = diag.check_pace(level, text, values["realtime factor achieved"],
-                                          pacer.realtime_factor)
+        text = diag.summary_message(level, resets, dropped, n_rej, self._reset_cause)
+        faults = self.callback_faults
+        level, text = diag.add_callback_faults(values, level, text, faults.take_period(),
+                                               faults.total, faults.last)
+        if not self._paused and not per.first and paced is not None:
+            level, text = diag.check_pace(level, text, paced, pacer.realtime_factor)
         if self._fatigue_state is not None:
             level, text = diag.add_fatigue(values, level, text, self._fatigue_state, self._z,
                                            self._cfg.fatigue.warn_life_years)
-        if self._recording_error is not None:
+        if self._recording.error is not None:
             level = diag.DiagnosticStatus.ERROR
-            stopped = f"recording stopped: {self._recording_error}"
+            stopped = f"recording stopped: {self._recording.error}"
             text = stopped if text == "ok" else f"{text}; {stopped}"
         status = diag.status_array(_time_msg(self._stamp_ns()), level, text, values)
         self._emit(self._pub_diag, status)
@@ -328,15 +365,23 @@ class RiserNode(Node):
                                          c.current.profile_interpolation, c.top.ramp_time),
                    reject):
             self._input_ns[topic] = self.get_clock().now().nanoseconds
+            self._changes += 1
         # every input received, accepted or not, as received (replay re-checks)
         self._record(lambda rec, now: rec.write_serialized(topic, serialize_message(msg), now))
 
     # -- services -------------------------------------------------------------------------------
     def _srv_reset(self, request, response):
+        self._reset_requests += 1
+        mark = (self._sim.time, self._changes)
+        response.success = True
+        if mark == self._last_reset:   # no step and no input since: it is the static state
+            response.message = (f"already at the static state (reset at simulated time "
+                                f"{self._sim.time:.9f} s)")
+            return response
         self._sim.reset()
         self._pacer.restart()
         self._publish_outputs()
-        response.success = True
+        self._last_reset = (self._sim.time, self._changes)
         response.message = f"reset to the static state at simulated time {self._sim.time:.9f} s"
         return response
 
@@ -345,6 +390,7 @@ class RiserNode(Node):
             self._paused = bool(request.data)
             self._pacer.resync()
             self._steps.resync()
+            self._pace.restart()
             self._restart_tick_timer()
         state = "paused" if self._paused else "running"
         response.success = True
@@ -352,67 +398,33 @@ class RiserNode(Node):
         return response
 
     def _srv_record(self, request, response):
-        if request.data:
-            response.success, response.message = self._start_recording()
-        else:
-            response.success, response.message = self._stop_recording()
+        """Queue a start or a stop and answer at once (:mod:`.recording_control`)."""
+        response.success, response.message = self._recording.request(bool(request.data))
         return response
 
-    # -- recording: every recorder call is in this section --------------------------------------
-    def _record(self, write: Callable[[RunRecorder, int], object]) -> None:
+    # -- recording: every recorder call goes through the RecordingControl ---------------------
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def _record(self, write: Callable) -> None:
         """Hand published outputs or a received input to the recorder, if one runs:
         ``write(recorder, now)``, now = the node's ROS time [ns] (the log time of an input at
-        reception). A recorder that failed (full disk, ...) is closed and reported in
-        /diagnostics; the node keeps running."""
-        rec = self._recorder
-        if rec is None:
-            return
-        write(rec, self.get_clock().now().nanoseconds)
-        error = rec.error
-        if error is not None:
-            self._recording_error = f"{type(error).__name__}: {error}"
-            self.get_logger().error(f"recording {rec.path} stopped: {self._recording_error}")
-            self._recorder = None
-            rec.close()
+        reception). A recorder that failed (full disk, ...) is reported in /diagnostics and
+        finished off the executor; the node keeps running."""
+        self._recording.write(write)
 
-    def _recording_state(self) -> str:
-        """The recording state for /diagnostics: path, messages, dropped, or the error."""
-        rec = self._recorder
-        if rec is None:
-            return "off" if self._recording_error is None else f"error: {self._recording_error}"
-        st = rec.status
-        return (f"recording {st.path}: {st.message_count} messages, {st.bytes_written} bytes, "
-                f"{st.dropped} dropped")
-
-    def _start_recording(self) -> tuple[bool, str]:
-        """Start a recording in recording.directory (``runs/<name>/<name>_0.mcap``)."""
-        if self._recorder is not None:
-            return False, f"already recording to {self._recorder.path}"
+    def _open_recorder(self):
+        """A new recorder in recording.directory (``runs/<name>/<name>_0.mcap``)."""
         ns = self.get_namespace()
         directory = self._cfg.recording.directory
-        self._recorder = open_run_recorder(self._cfg, self._z, auto="process",
-                                           name=run_name("riser_node", directory),
-                                           namespace=ns if ns.endswith("/") else ns + "/",
-                                           source=SOURCE_NODE, frame_id=self._params.frame_id)
-        self._recording_error = None
-        if hasattr(self, "_msg_elev"):  # restarted by ~/record: the latched sample again
-            self._record(lambda rec, now: rec.write_elevations(now))
-        return True, f"recording to {self._recorder.path}"
-
-    def _stop_recording(self) -> tuple[bool, str]:
-        """Finish the running recording, if any (writes metadata.yaml)."""
-        rec, self._recorder = self._recorder, None
-        if rec is None:
-            return False, "no recording is running"
-        status = rec.close()
-        if status.error:
-            return False, f"recording {status.path} ended with an error: {status.error}"
-        return True, (f"recording finished: {status.path} ({status.message_count} messages, "
-                      f"{status.dropped} dropped)")
+        return open_run_recorder(self._cfg, self._z, auto="process",
+                                 name=run_name("riser_node", directory),
+                                 namespace=ns if ns.endswith("/") else ns + "/",
+                                 source=SOURCE_NODE, frame_id=self._params.frame_id)
 
     def destroy_node(self) -> None:
         """Finish a running recording, then destroy the node."""
-        self._stop_recording()
+        self._recording.close()
         super().destroy_node()
 
 

@@ -15,6 +15,8 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from .callback_faults import CallbackFaults, describe
+
 from ..model.config import Config, unknown_key
 from ..model.hydrodynamics import configured_current
 from .parameters import (CURRENT_KEYS, MarkerConfig, config_from_values, declarations,
@@ -75,10 +77,16 @@ class ParameterBridge:
             if name not in known and not name.startswith(ROS_PREFIXES):
                 raise unknown_key(name, declared)
 
-    def watch(self) -> None:
-        """Register the validate (on-set) and apply (post-set) callbacks."""
-        self._node.add_on_set_parameters_callback(self._validate)
-        self._node.add_post_set_parameters_callback(self._apply)
+    def watch(self, faults: CallbackFaults | None = None) -> None:
+        """Register the validate (on-set) and apply (post-set) callbacks; with ``faults``
+        an exception in either is counted there (a set it interrupts is refused)."""
+        validate, apply = self._validate, self._apply
+        if faults is not None:
+            validate = faults.guard("parameter", validate, "on-set", refuse=lambda exc, _: (
+                SetParametersResult(successful=False, reason=describe(exc))))
+            apply = faults.guard("parameter", apply, "post-set")
+        self._node.add_on_set_parameters_callback(validate)
+        self._node.add_post_set_parameters_callback(apply)
 
     @property
     def frame_id(self) -> str:
@@ -98,8 +106,7 @@ class ParameterBridge:
         leaving T_e <= 0, a flow at or beyond divergence (with the present live inputs), by the
         simulator's own checks."""
         sim = self._node.simulator
-        if CURRENT_KEYS & changed:
-            configured_current(cfg, sim.riser.z)
+        field = configured_current(cfg, sim.riser.z) if CURRENT_KEYS & changed else None
         top = sim.top_tension
         if "riser.top_tension" in changed:
             top = sim.check_top_tension(cfg.riser.top_tension)
@@ -107,6 +114,13 @@ class ParameterBridge:
             sim.check_tension_variation(cfg.riser.tension_amplitude, top)
         if "flow.rate" in changed:
             sim.check_flow_rate(cfg.flow.rate, cfg.flow.ramp_time, top_tension=top)
+        drag = "hydro.drag_coefficient" in changed
+        if field is not None or drag:   # the static state under the new current and C_D
+            sim.check_static(current=field, top_tension=top,
+                             flow_rate=cfg.flow.rate if "flow.rate" in changed else None,
+                             drag_coefficient=cfg.hydro.drag_coefficient if drag else None,
+                             what=", ".join(sorted((CURRENT_KEYS | {"hydro.drag_coefficient"})
+                                                   & changed)))
 
     def _merged(self, params: list[Parameter]) -> tuple[dict[str, Any], set[str]]:
         values = dict(self._values)
@@ -123,6 +137,11 @@ class ParameterBridge:
         return values, changed
 
     def _validate(self, params: list[Parameter]) -> SetParametersResult:
+        assert self._cfg is not None
+        if not self._cfg.control.parameters_writable:
+            return SetParametersResult(successful=False, reason=(
+                "control.parameters_writable is false: no parameter may be set at run time "
+                "(restart the node with other values)"))
         try:
             values, changed = self._merged(params)
             if not changed - {USE_SIM_TIME}:

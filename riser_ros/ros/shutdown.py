@@ -90,19 +90,34 @@ def spin(node: Node, stop: StopRequest, executor: Executor | None = None) -> int
         # from spin_once only with a timeout (without one it blocks past the shutdown)
         executor.add_node(node)
         while node.context.ok():
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+            try:
+                executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                raise
+            except Exception as exc:  # noqa: BLE001 - no callback may end the node
+                if not node.context.ok():
+                    break   # a signal shut the context down in the middle of a callback
+                _fault(node, exc)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:  # rclpy's RCLError
-        if node.context.ok():
-            raise
-        # the signal handler shut the context down in the middle of a callback: a normal end
     finally:
         try:
             executor.remove_node(node)
         except Exception:  # noqa: BLE001 - the node is destroyed next in any case
             pass
     return 0
+
+
+def _fault(node: Node, exc: Exception) -> None:
+    """An exception that escaped a callback (rclpy's own, or one not guarded): counted
+    under ``executor`` in the node's :class:`~.callback_faults.CallbackFaults` if it has
+    them, logged; the spin goes on."""
+    faults = getattr(node, "callback_faults", None)
+    if faults is not None:
+        faults.record("executor", exc)
+    else:
+        node.get_logger().error(f"callback error: {type(exc).__name__}: {exc}; spinning on",
+                                throttle_duration_sec=2.0)
 
 
 def ignore_signals() -> None:
