@@ -18,14 +18,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
-from .model import ConfigError, Riser, Simulator, load_config
+from .model import ConfigError, NonFiniteStateError, Riser, Simulator, load_config
 from .model.run import InputEvent, RunResult, parse_event, run_simulation, summarise
+from .model.run_size import MAX_CASES, MAX_SAMPLE_BYTES, MAX_STEPS, check_run_size
 
 
 def _load(args: argparse.Namespace):
@@ -128,6 +130,9 @@ def _sim_recording(cfg, args: argparse.Namespace):
 
 def cmd_sim(args: argparse.Namespace) -> int:
     cfg = _load(args)
+    # refused before a recording or anything else starts (run_simulation checks it too)
+    check_run_size(cfg.solver.n_elements, cfg.solver.dt, args.duration, args.sample_rate,
+                   args.max_steps, args.max_memory * 2**20)
     events: list[InputEvent] = [parse_event("current", s) for s in args.current or []]
     events += [parse_event("flow", s) for s in args.flow or []]
     events += [parse_event("vessel_offset", s) for s in args.vessel_offset or []]
@@ -140,7 +145,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
             cfg, args.duration, events, sample_rate=args.sample_rate, progress=progress,
             on_sample=None if rec is None else rec.on_sample,
             on_event=None if rec is None else rec.on_event,
-            live_fatigue=False)    # the recording counts fatigue live on the samples it takes
+            live_fatigue=False,    # the recording counts fatigue live on the samples it takes
+            max_steps=args.max_steps, max_bytes=args.max_memory * 2**20)
     finally:
         status = rec.close() if rec is not None else None
     summary = summarise(cfg, result)
@@ -233,9 +239,15 @@ def cmd_fatigue(args: argparse.Namespace) -> int:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .sweep import format_report, load_sweep, sweep_and_report
-    sweep = load_sweep(args.sweep)           # every check before anything runs
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    sweep = load_sweep(args.sweep, max_cases=args.max_cases)   # every check before anything runs
+    if args.workers is not None:
+        cores = os.cpu_count() or 1
+        if args.scheduler is not None:
+            raise ValueError("--workers is for the local cluster; the scheduler's cluster has "
+                             "the workers its `dask worker` processes started")
+        if not 1 <= args.workers <= cores:
+            raise ValueError(f"--workers must be 1 to {cores} (the cores of this machine), "
+                             f"got {args.workers}")
     out = args.out or Path("sweeps") / args.sweep.stem
     summary = sweep_and_report(sweep, out, workers=args.workers, scheduler=args.scheduler,
                                record=args.record, resume=args.resume,
@@ -280,6 +292,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--record", dest="record", action="store_true", default=None,
                    help="write an MCAP recording (default: recording.enabled)")
     p.add_argument("--no-record", dest="record", action="store_false")
+    p.add_argument("--max-steps", type=float, default=MAX_STEPS, metavar="N",
+                   help=f"refuse a run of more solver steps (default {MAX_STEPS:.3g})")
+    p.add_argument("--max-memory", type=float, default=MAX_SAMPLE_BYTES / 2**20, metavar="MIB",
+                   help="refuse a run whose samples need more memory [MiB] (default "
+                        f"{MAX_SAMPLE_BYTES / 2**20:.0f})")
     p.add_argument("--name", help="run name (default riser_sim_<date>_<time>)")
     p.add_argument("--directory", help="where runs/<name>/ goes (default recording.directory)")
     p.set_defaults(func=cmd_sim)
@@ -335,8 +352,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("sweep", type=Path, help="a sweep file (e.g. config/sweep.yaml)")
     p.add_argument("--scheduler", metavar="tcp://HOST:8786",
                    help="an existing Dask scheduler (default: a LocalCluster here)")
-    p.add_argument("--workers", type=int, help="LocalCluster worker processes (default: "
-                                               "the machine's cores)")
+    p.add_argument("--workers", type=int, help="LocalCluster worker processes, at most the "
+                                               "machine's cores (default: all of them)")
+    p.add_argument("--max-cases", type=int, default=MAX_CASES, metavar="N",
+                   help=f"refuse a sweep of more cases (default {MAX_CASES})")
     p.add_argument("--out", type=Path, help="output directory (default sweeps/<sweep name>)")
     p.add_argument("--record", action="store_true",
                    help="write each case's MCAP recording under DIR/runs/")
@@ -350,13 +369,44 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Options whose value may start with "-" (a negative flow, offset or current component).
+_SIGNED = ("--current", "--flow", "--vessel-offset")
+
+
+def _join_signed(argv: Sequence[str]) -> list[str]:
+    """``--flow -0.01@1`` as ``--flow=-0.01@1``: argparse takes a value that starts with "-"
+    for an option unless it looks like a plain negative number."""
+    out: list[str] = []
+    args = list(argv)
+    i = 0
+    while i < len(args):
+        a = args[i]
+        nxt = args[i + 1] if i + 1 < len(args) else ""
+        if a in _SIGNED and nxt.startswith("-") and (nxt[1:2].isdigit() or nxt[1:2] == "."):
+            out.append(f"{a}={args[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_signed(sys.argv[1:] if argv is None else argv))
     try:
         return int(args.func(args))
     except (ConfigError, ValueError, OSError) as exc:
         print(f"riser {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except NonFiniteStateError as exc:   # inputs that drive the model where it cannot follow
+        print(f"riser {args.command}: error: {exc} (the inputs drive the model beyond what "
+              "it represents; a step of the vessel offset wants top.ramp_time > 0)",
+              file=sys.stderr)
+        return 2
+    except (MemoryError, OverflowError, RecursionError) as exc:   # a bound not foreseen
+        print(f"riser {args.command}: error: {type(exc).__name__}: {exc} (the input asks for "
+              "more than this machine can do)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"\nriser {args.command}: interrupted", file=sys.stderr)

@@ -29,6 +29,7 @@ from typing import Any, Iterable, Mapping
 
 import yaml
 
+from .bounded_yaml import load_text, read_text
 from .config_fields import ConfigError, FieldSpec, Section, declare
 from .current_field import INTERPOLATIONS
 from .hydrodynamics import MAX_CURRENT_SPEED
@@ -246,7 +247,7 @@ class SolverConfig(Section):
 
     SECTION = "solver"
     n_elements: int = declare(100, "-", "number of finite elements", "[2, 5000]")
-    dt: float = declare(0.001, "s", "fixed solver time step", "(0, 1]")
+    dt: float = declare(0.001, "s", "fixed solver time step", "[1e-6, 1]")
     rho_inf: float = declare(0.8, "-", "generalized-alpha spectral radius at infinite "
                              "frequency (1 = average-acceleration Newmark)", "[0, 1]")
     kernel: str = declare("compiled", "-", "step kernel: compiled (Numba) or numpy (the "
@@ -432,32 +433,22 @@ def _section_class(name: str) -> type:
 def _coerce(cls: type, key: str, name: str, value: Any) -> Any:
     """Convert a YAML/CLI value to the type of the field's default, or raise ConfigError."""
     default = {f.name: f.default for f in fields(cls)}[name]
+    # no text for a number or a truth value: a quoted '100' in a file is a string, as it is
+    # to ROS (its parameter would be a string, refused by the node's declared type)
     if isinstance(default, bool):
-        if isinstance(value, str) and value.lower() in ("true", "false"):
-            return value.lower() == "true"
         _check(isinstance(value, bool), key, f"must be true or false, got {value!r}")
         return value
     if isinstance(default, int):
-        if isinstance(value, str):
-            try:
-                value = int(value)
-            except ValueError:
-                raise ConfigError(f"{key}: must be an integer, got {value!r}") from None
         _check(isinstance(value, int) and not isinstance(value, bool), key,
                f"must be an integer, got {value!r}")
         return value
     if isinstance(default, float):
-        if isinstance(value, str):
-            try:
-                value = float(value)
-            except ValueError:
-                raise ConfigError(f"{key}: must be a number, got {value!r}") from None
         _check(isinstance(value, (int, float)) and not isinstance(value, bool), key,
                f"must be a number, got {value!r}")
         return float(value)
     if isinstance(default, tuple):
         if isinstance(value, str):
-            value = yaml.safe_load(value) if value.strip() else []
+            value = load_text(value, key) if value.strip() else []
         _check(isinstance(value, (list, tuple)), key, f"must be a list, got {value!r}")
         flat: list[float] = []
         for v in value:
@@ -539,10 +530,7 @@ def parse_override(text: str) -> tuple[str, Any]:
         raise ConfigError(f"override {text!r}: expected key=value")
     key, raw = text.split("=", 1)
     key = key.strip()
-    try:
-        value = yaml.safe_load(raw)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{key}: cannot parse value {raw!r}: {exc}") from None
+    value = load_text(raw, f"--set {key}")
     if isinstance(value, str) or value is None:
         value = raw.strip()
     return key, value
@@ -561,7 +549,7 @@ def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str
     mapping; ``None`` gives the defaults. Overrides are applied after the file."""
     if path is None:
         return apply_overrides(Config(), overrides)
-    return config_from_yaml(Path(path).read_text(), overrides, source=str(path))
+    return config_from_yaml(read_text(path, "parameter file"), overrides, source=str(path))
 
 
 def _deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
@@ -611,10 +599,10 @@ def config_from_yaml(text: str, overrides: list[str] | tuple[str, ...] = (),
                      source: str = "<yaml>") -> Config:
     """The :class:`Config` of a parameter file's text (see :func:`load_config` and
     :func:`node_parameters`)."""
-    try:
-        data = yaml.safe_load(text) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{source}: not valid YAML: {' '.join(str(exc).split())}") from None
+    data = load_text(text, source)
+    if data is None:   # an empty file is a mistake (a wrong path, a cut copy), not the defaults
+        raise ConfigError(f"{source}: empty parameter file (for the defaults, write "
+                          f"'{NODE_NAME}: {{ros__parameters: {{}}}}')")
     if not isinstance(data, Mapping):
         raise ConfigError(f"{source}: not a YAML mapping")
     return apply_overrides(from_dict(node_parameters(data, source)), overrides)

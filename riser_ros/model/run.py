@@ -18,6 +18,7 @@ from .fatigue_monitor import FatigueMonitor, FatigueState
 from .outputs import fibre_stress
 from .response import response_modes, statistics_window, summarise_response
 from .riser import Riser
+from .run_size import MAX_SAMPLE_BYTES, MAX_STEPS, check_run_size
 from .simulator import Simulator
 
 
@@ -95,17 +96,21 @@ def apply_event(sim: Simulator, ev: InputEvent) -> None:
 def run_simulation(cfg: Config, duration: float, events: list[InputEvent] = (),
                    sample_rate: float = 50.0, progress: Callable | None = None,
                    on_sample: Callable | None = None, on_event: Callable | None = None,
-                   live_fatigue: bool | None = None) -> RunResult:
+                   live_fatigue: bool | None = None, max_steps: float = MAX_STEPS,
+                   max_bytes: float = MAX_SAMPLE_BYTES) -> RunResult:
     """Run ``duration`` [s] from the static state, applying ``events`` at whole steps and
     sampling at ``sample_rate`` [Hz]. ``on_sample(sim, result, i)`` is called once sample i
     of ``result`` is filled, ``on_event(sim, event)`` after each event is applied.
     ``live_fatigue`` (default ``fatigue.enabled``) runs the node's streaming fatigue count into
     ``result.fatigue``, for a recording; a caller that counts the samples afterwards (riser
-    analyze, sweeps) can leave it off and save its cost."""
+    analyze, sweeps) can leave it off and save its cost. A run of more than ``max_steps``
+    steps or ``max_bytes`` of samples is refused before it starts (:mod:`.run_size`)."""
     if not (math.isfinite(duration) and duration >= 0):
         raise ValueError(f"duration must be finite and >= 0, got {duration}")
     if not (math.isfinite(sample_rate) and sample_rate > 0):
         raise ValueError(f"sample rate must be > 0, got {sample_rate}")
+    check_run_size(cfg.solver.n_elements, cfg.solver.dt, duration, sample_rate, max_steps,
+                   max_bytes)
     sim = Simulator(cfg)
     dt = sim.dt
     every = max(1, int(round(1.0 / (sample_rate * dt))))

@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-import yaml
-
+from .bounded_yaml import load_file
+from .config_fields import ConfigError
 from .hydrodynamics import check_current_speed
 from .inputs import finite_number
 
@@ -180,4 +180,7 @@ def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario YAML file (see the module docstring)."""
-    return scenario_from_dict(yaml.safe_load(Path(path).read_text()) or {})
+    data = load_file(path, "scenario file")
+    if data is None:
+        raise ConfigError(f"{path}: empty scenario file")
+    return scenario_from_dict(data)

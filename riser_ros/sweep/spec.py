@@ -39,12 +39,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
+from ..model.bounded_yaml import load_file
 from ..model.config import Config, ConfigError, declarations, load_config, to_dict
+from ..model.run_size import MAX_CASES, RunSizeError, check_run_size
 
 __all__ = ["SweepError", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_key",
-           "PROBABILITY_TOLERANCE"]
+           "PROBABILITY_TOLERANCE", "MAX_CASES"]
 
 #: How far the probabilities of a scatter diagram (or of a case list) may sum from 1 [-]:
 #: tables are usually printed to 3 or 4 decimals.
@@ -142,19 +142,29 @@ def _label(over: Mapping[str, Any]) -> str:
     return ", ".join(f"{k}={v}" for k, v in over.items() if k != "current.profile") or "base"
 
 
-def _product(spec: Any, known: set[str]) -> tuple[list[Case], list[str]]:
+def _too_many(n: int, max_cases: int, what: str) -> None:
+    if n > max_cases:
+        raise SweepError(f"{what}: {n} cases, more than {max_cases} (riser sweep "
+                         "--max-cases N for more)")
+
+
+def _product(spec: Any, known: set[str], max_cases: int = MAX_CASES
+             ) -> tuple[list[Case], list[str]]:
     grid = _overrides(spec, "product", known)
     if not grid:
         raise SweepError("product: must name at least one dotted key with a list of values")
     lists = {k: _values(v, f"product.{k}") for k, v in grid.items()}
+    _too_many(math.prod(len(v) for v in lists.values()), max_cases, "product")
     cases = [Case(i, _label(dict(zip(lists, combo))), dict(zip(lists, combo)))
              for i, combo in enumerate(itertools.product(*lists.values()))]
     return cases, list(lists)
 
 
-def _case_list(spec: Any, known: set[str]) -> tuple[list[Case], list[str], bool]:
+def _case_list(spec: Any, known: set[str], max_cases: int = MAX_CASES
+               ) -> tuple[list[Case], list[str], bool]:
     if not isinstance(spec, list) or not spec:
         raise SweepError("cases: must be a non-empty list of cases")
+    _too_many(len(spec), max_cases, "cases")
     cases, columns, probs = [], [], []
     for i, c in enumerate(spec):
         key = f"cases[{i}]"
@@ -183,7 +193,7 @@ def _case_list(spec: Any, known: set[str]) -> tuple[list[Case], list[str], bool]
     return cases, columns, all(given)
 
 
-def _scatter(spec: Any) -> tuple[list[Case], list[str]]:
+def _scatter(spec: Any, max_cases: int = MAX_CASES) -> tuple[list[Case], list[str]]:
     if not isinstance(spec, Mapping):
         raise SweepError("scatter: must be a mapping (speeds, directions, probability)")
     extra = set(spec) - _SCATTER
@@ -197,6 +207,7 @@ def _scatter(spec: Any) -> tuple[list[Case], list[str]]:
               for i, v in enumerate(_values(spec["speeds"], "scatter.speeds"))]
     dirs = [_number(v, f"scatter.directions[{i}]", low=-360.0, strict=False)
             for i, v in enumerate(_values(spec["directions"], "scatter.directions"))]
+    _too_many(len(speeds) * len(dirs), max_cases, "scatter")
     table = _rows(spec["probability"], "scatter.probability", len(dirs))
     if len(table) != len(speeds):
         raise SweepError(f"scatter.probability: {len(table)} rows for {len(speeds)} speeds "
@@ -220,7 +231,7 @@ def _scatter(spec: Any) -> tuple[list[Case], list[str]]:
 
 
 def sweep_from_dict(data: Any, source: str = "<sweep>", base_dir: Path | None = None,
-                    base: Config | None = None) -> Sweep:
+                    base: Config | None = None, max_cases: int | None = None) -> Sweep:
     """The :class:`Sweep` of a parsed sweep file (see the module docstring); ``base`` replaces
     the ``base`` file when given. SweepError naming the key for anything that cannot run."""
     if not isinstance(data, Mapping):
@@ -234,6 +245,7 @@ def sweep_from_dict(data: Any, source: str = "<sweep>", base_dir: Path | None = 
         raise SweepError("product, cases, scatter: give exactly one of them"
                          + (f" (found {', '.join(kinds)})" if kinds else ""))
     known = _keys()
+    limit = MAX_CASES if max_cases is None else int(max_cases)
     if base is None:
         if "base" not in data:
             raise SweepError("base: missing (the base parameter file, e.g. riser.yaml)")
@@ -259,27 +271,30 @@ def sweep_from_dict(data: Any, source: str = "<sweep>", base_dir: Path | None = 
         base = base.replace(**common)
     except ConfigError as exc:
         raise SweepError(f"set.{exc}") from None
+    try:    # each case is checked again when it runs (its own n_elements and dt)
+        check_run_size(base.solver.n_elements, base.solver.dt, duration, rate)
+    except RunSizeError as exc:
+        raise SweepError(f"duration: {exc}") from None
     probs = False
     if kinds[0] == "product":
-        cases, columns = _product(data["product"], known)
+        cases, columns = _product(data["product"], known, limit)
     elif kinds[0] == "cases":
-        cases, columns, probs = _case_list(data["cases"], known)
+        cases, columns, probs = _case_list(data["cases"], known, limit)
     else:
-        cases, columns = _scatter(data["scatter"])
+        cases, columns = _scatter(data["scatter"], limit)
         probs = True
     return Sweep(source, base, duration, rate, cases, columns, kinds[0], probs)
 
 
-def load_sweep(path: str | Path) -> Sweep:
-    """Read and check a sweep file (SweepError naming the key if it cannot run)."""
+def load_sweep(path: str | Path, max_cases: int | None = None) -> Sweep:
+    """Read and check a sweep file (SweepError naming the key if it cannot run); more than
+    ``max_cases`` cases (default :data:`MAX_CASES`) is refused before any is made."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise SweepError(f"{path}: {exc.strerror or exc}") from None
-    except yaml.YAMLError as exc:
-        raise SweepError(f"{path}: not valid YAML: {exc}") from None
-    return sweep_from_dict(data, str(path), path.parent)
+        data = load_file(path, "sweep file")
+    except ConfigError as exc:
+        raise SweepError(str(exc)) from None
+    return sweep_from_dict(data, str(path), path.parent, max_cases=max_cases)
 
 
 def case_key(cfg: Config, duration: float, sample_rate: float) -> str:
