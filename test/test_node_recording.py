@@ -27,6 +27,7 @@ from std_srvs.srv import Trigger
 
 from test_node_harness import (REPO, STARTUP_TIMEOUT, Client, NodeProcess, diag_values,
                                new_domain, warm_up)
+from tick_reference import complete_chunk_messages, without_last_tick
 
 PARAMS = {"solver.n_elements": 40, "node.diagnostics_rate": 5.0}
 #: The configured inputs of config/riser.yaml (0.5 m/s in x over the current band, no flow):
@@ -148,23 +149,9 @@ def test_replay_of_a_realtime_factor_0_node_recording(fast_run):
         assert out["max_relative_difference"][topic] <= 1e-9, out
 
 
-def complete_chunk_messages(path: Path) -> int:
-    """Messages in the complete chunks of a cut-off MCAP, counted with mcap's stream reader
-    (independent of riser_ros' salvage): records are yielded until the truncated one."""
-    n = 0
-    with open(path, "rb") as f:
-        try:
-            for record in StreamReader(f, skip_magic=False).records:
-                if isinstance(record, McapMessage):
-                    n += 1
-        except Exception:  # the cut: EndOfFile or a short read inside the last chunk
-            pass
-    return n
-
-
 def test_sigkill_leaves_a_recording_analyze_recovers(tmp_path):
     """recording.writer: thread: a SIGKILL cuts the file; analyze recovers every message of
-    its complete chunks."""
+    its complete chunks but those of the tick the cut may have split (whole ticks only)."""
     domain = new_domain()
     node = NodeProcess(domain, {**PARAMS, "recording.chunk_size": 4096,
                                 "recording.writer": "thread"}, workdir=tmp_path)
@@ -177,7 +164,7 @@ def test_sigkill_leaves_a_recording_analyze_recovers(tmp_path):
         node.stop(signal.SIGKILL)
     path = wait_for_file(node.runs)
     assert not (path.parent / "metadata.yaml").exists()  # it never finished
-    expected = complete_chunk_messages(path)
+    expected = len(without_last_tick(complete_chunk_messages(path)))
     assert expected > 100
     out_dir = tmp_path / "analysis"
     res = subprocess.run([sys.executable, "-m", "riser_ros.cli", "analyze", str(path), "--out",

@@ -1,7 +1,8 @@
 """`riser repair`: a real `riser sim` recording cut at several byte offsets and repaired.
 
 What a cut file holds is computed from the complete file with mcap's own reader (its chunk
-indexes and the chunks' records): the messages of every chunk that ends before the cut. The
+indexes and the chunks' records): the messages of every chunk that ends before the cut, less
+the tick the cut may have split (a run holds whole ticks only: test/tick_reference.py). The
 repaired file must hold exactly those (and exactly what salvage recovers), read back by a plain
 mcap reader through its summary and indexes; analyze and replay must give the same results on
 the repaired file as on the cut one.
@@ -28,6 +29,7 @@ from riser_ros.analysis.replay import replay
 from riser_ros.cli import main
 from riser_ros.recording import Salvage, is_complete, read_run_metadata
 from riser_ros.recording.repair import default_output, repair_recording
+from tick_reference import without_first_tick, without_last_tick
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "config" / "riser.yaml"
@@ -57,6 +59,13 @@ def file_order(path: Path) -> list[tuple[str, int, int, int, bytes]]:
 
 
 def expected_at(full: Path, cut: int) -> list[tuple[str, int, int, int, bytes]]:
+    """The messages of the chunks of ``full`` that end at or before byte ``cut`` (see
+    :func:`chunk_messages`), less the last tick when the file is cut before its end."""
+    out = chunk_messages(full, cut)
+    return out if cut >= full.stat().st_size else without_last_tick(out)
+
+
+def chunk_messages(full: Path, cut: int) -> list[tuple[str, int, int, int, bytes]]:
     """The messages of the chunks of ``full`` that end at or before byte ``cut``, read with
     mcap's primitives at the indexed offsets (independently of the salvage code)."""
     out = []
@@ -230,7 +239,7 @@ def test_split_run_killed_in_its_last_file(tmp_path: Path):
 def test_a_bit_flip_costs_one_chunk(recording: Path, tmp_path: Path):
     """One flipped bit inside a chunk of a finished file: the indexed read refuses the file
     with a one-line error naming `riser repair`; repair steps over that chunk (its CRC fails)
-    and keeps every other one."""
+    and keeps every other one, less the ticks on either side that it may have split."""
     data = bytearray(recording.read_bytes())
     with open(recording, "rb") as f:
         chunks = sorted(make_reader(f).get_summary().chunk_indexes,
@@ -244,12 +253,14 @@ def test_a_bit_flip_costs_one_chunk(recording: Path, tmp_path: Path):
         load_dataset(run, progress=False)
     assert "\n" not in str(err.value)
     everything = file_order(recording)
-    lost = expected_at(recording, victim.chunk_start_offset + victim.chunk_length)
-    lost = lost[len(expected_at(recording, victim.chunk_start_offset)):]
-    assert lost                                             # the victim held messages
+    n_before = len(chunk_messages(recording, victim.chunk_start_offset))
+    n_victim = len(chunk_messages(recording, victim.chunk_start_offset
+                                  + victim.chunk_length)) - n_before
+    assert n_victim                                         # the victim held messages
+    kept = (without_last_tick(everything[:n_before])
+            + without_first_tick(everything[n_before + n_victim:]))
     result = repair_recording(run)
-    assert file_order(result.directory / "flip_0.mcap") == [m for m in everything
-                                                            if m not in lost]
+    assert file_order(result.directory / "flip_0.mcap") == kept
     (f,) = result.files
     assert f.report.chunks_skipped == 1 and f.report.bytes_skipped == victim.chunk_length
     assert "skipped 1 damaged chunk" in result.summary_line()

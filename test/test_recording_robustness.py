@@ -28,6 +28,7 @@ import numpy as np
 from riser_ros.recording import (IncompleteRecordingError, Recorder, Salvage, is_complete,
                                  read_recording, salvage_report)
 from riser_ros.recording.cdr import decode_multiarray, encode_multiarray
+from tick_reference import without_last_tick
 
 REPO = Path(__file__).resolve().parents[1]
 T0 = 1_000_000_000_000                  # [ns]
@@ -74,6 +75,8 @@ def test_salvage_keeps_exactly_the_complete_chunks(tmp_path: Path, cut_from_end:
         kept = [c for c in indexes if c.chunk_start_offset + c.chunk_length <= cut]
         expected = [(channels[m.channel_id], m.log_time) for c in kept
                     for m in chunk_messages(f, c)]
+        chunked = len(expected)
+        expected = without_last_tick(expected)   # the tick the cut may have split
     truncated = tmp_path / "truncated.mcap"
     truncated.write_bytes(full.read_bytes()[:cut])
 
@@ -84,6 +87,7 @@ def test_salvage_keeps_exactly_the_complete_chunks(tmp_path: Path, cut_from_end:
     assert not report.complete and report.stop_reason
     assert report.chunks_recovered == len(kept)
     assert report.messages_recovered == len(expected)
+    assert report.partial_tick_messages == chunked - len(expected) > 0
     assert report.bytes_total == cut
     assert report.bytes_recovered <= cut
     assert report.bytes_recovered >= kept[-1].chunk_start_offset + kept[-1].chunk_length

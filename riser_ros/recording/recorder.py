@@ -142,6 +142,7 @@ class Recorder:
         self._finished = False
         self._error: BaseException | None = None
         self._outcome = ""         # what became of the file after an error (failed_file.py)
+        self._made: Path | None = None
         # writer-thread state
         self._channels: dict[str, int] = {}
         self._schema_ids: dict[str, int] = {}
@@ -328,6 +329,7 @@ class Recorder:
             if self._overwrite and len(self._files) == 1:
                 self._remove_stale()
             sink = CountingSink(open(path, "wb" if self._overwrite else "xb"), owned=True)
+            self._made = path        # this recorder's file: the one finish_failed may touch
         else:
             sink = CountingSink(self._stream, owned=False)
         self._sink = sink
@@ -493,9 +495,10 @@ class Recorder:
     def _finish_failed(self) -> str:
         """After a write error: the current file finished to its last whole tick, or removed
         if it holds none (:mod:`.failed_file`); what became of it."""
-        if self._dir is None:
+        paths = [] if self._dir is None else [self._dir / f.relative_path
+                                              for f in list(self._files)]
+        if not paths or self._made != paths[-1]:   # not ours (e.g. it existed): untouched
             return ""
-        paths = [self._dir / f.relative_path for f in list(self._files)]
         try:
             return finish_failed(paths[-1], paths[:-1])
         except Exception as exc:  # noqa: BLE001 - the first error is the one reported

@@ -305,8 +305,13 @@ def _report(out: BinaryIO, rec: RunRecorder | None, final: bool, error: str | No
             status = RecorderStatus(status.path, False, status.message_count,
                                     status.bytes_written, status.dropped, status.queued, error)
         files = [p.name for p in rec.paths]
-    _write_frame(out, (status, files, final))
-    out.flush()
+    try:
+        _write_frame(out, (status, files, final))
+        out.flush()
+    except (BrokenPipeError, ValueError):
+        # the run is gone (killed before this child had even started): nobody reads the
+        # status, but the calls already handed over are still recorded and the file finished
+        pass
 
 
 def _serve(inp: BinaryIO, out: BinaryIO) -> None:

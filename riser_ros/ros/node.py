@@ -50,6 +50,7 @@ from .interface import create_publisher, create_subscriptions
 from .node_parameters import ParameterBridge
 from .parameter_service import GuardedParameterService
 from .recording_control import RecordingControl
+from .security import quiet_teardown, security_failure
 from .parameters import CURRENT_KEYS
 
 #: Shortest interval [s] between two repeated warnings.
@@ -438,12 +439,17 @@ def make_executor(node: RiserNode) -> Executor:
 def main(args=None) -> int:
     """Entry point of ``riser_node``: 0 when Ctrl-C or SIGTERM stops the running node (its
     recording complete, whatever further signals come), 128 + signal when one came before it
-    ran, 1 on a bad configuration (:mod:`.shutdown`)."""
-    stop = shutdown.init(args)
+    ran, 1 on a bad configuration or when ROS security is asked for but cannot be used
+    (:mod:`.shutdown`, :mod:`.security`)."""
+    quiet_teardown()
     try:
+        stop = shutdown.init(args)
         node = RiserNode()
-    except (ValueError, TypeError, ParameterException) as exc:
-        print(f"riser_node: {exc}", file=sys.stderr)
+    except (ValueError, TypeError, ParameterException, RuntimeError) as exc:
+        text = security_failure(exc, "riser_node")
+        if text is None and isinstance(exc, RuntimeError):
+            raise
+        print(text or f"riser_node: {exc}", file=sys.stderr)
         shutdown.finish(None)
         return 1
     try:

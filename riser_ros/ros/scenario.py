@@ -25,6 +25,7 @@ from std_msgs.msg import Float64
 
 from ..model.schedule import Scenario, load_scenario
 from . import shutdown
+from .security import quiet_teardown, security_failure
 from .interface import INPUT_QOS
 
 
@@ -89,12 +90,17 @@ class ScenarioNode(Node):
 
 def main(args=None) -> int:
     """Entry point of ``riser_scenario``: 0 when Ctrl-C or SIGTERM stops it, 128 + signal when
-    one came before it ran, 1 on a bad scenario (:mod:`.shutdown`)."""
-    stop = shutdown.init(args)
+    one came before it ran, 1 on a bad scenario or when ROS security is asked for but cannot
+    be used (:mod:`.shutdown`, :mod:`.security`)."""
+    quiet_teardown()
     try:
+        stop = shutdown.init(args)
         node = ScenarioNode()
-    except (OSError, ValueError) as exc:
-        print(f"riser_scenario: {exc}", file=sys.stderr)
+    except (OSError, ValueError, RuntimeError) as exc:
+        text = security_failure(exc, "riser_scenario")
+        if text is None and isinstance(exc, RuntimeError):
+            raise
+        print(text or f"riser_scenario: {exc}", file=sys.stderr)
         shutdown.finish(None)
         return 1
     try:
