@@ -118,8 +118,8 @@ def test_a_parameter_of_type_42_is_refused_and_the_node_keeps_running(rig):
     client, node, inboxes, _ = rig
     before = int(fresh_diag(client, inboxes, 1)["callback errors parameter"])
     req = SetParameters.Request(parameters=[
-        bad_parameter(), ParameterMsg(name="hydro.drag_coefficient",
-                                      value=ParameterValue(type=3, double_value=1.1))])
+        bad_parameter(), ParameterMsg(name="marker.displacement_scale",
+                                      value=ParameterValue(type=3, double_value=2.0))])
     res = client.call(SetParameters, "/riser_node/set_parameters", req)
     assert [r.successful for r in res.results] == [False, True]
     assert "type 42" in res.results[0].reason
@@ -130,8 +130,9 @@ def test_a_parameter_of_type_42_is_refused_and_the_node_keeps_running(rig):
     assert int(d["callback errors parameter"]) == before + 2
     assert "type 42" in d["last callback error"]
     alive(client, node, inboxes)
-    assert client.get_parameters(["hydro.drag_coefficient"])[0].double_value == 1.1
-    assert client.set_parameters([Parameter("hydro.drag_coefficient", value=1.2)])[0].successful
+    assert client.get_parameters(["marker.displacement_scale"])[0].double_value == 2.0
+    assert client.set_parameters([Parameter("marker.displacement_scale",
+                                            value=1.0)])[0].successful
 
 
 # -- defect 2 ----------------------------------------------------------------------------------
@@ -226,18 +227,20 @@ def test_a_diagnostics_rate_above_the_publish_rate_gives_no_false_warn(rig):
     res = client.set_parameters([Parameter("node.publish_rate", value=10.0),
                                  Parameter("node.diagnostics_rate", value=40.0)])
     assert all(r.successful for r in res)
-    diag = inboxes["diag"]
-    fresh_diag(client, inboxes, 8)           # the periods of the change are past
-    k = len(diag)
-    assert client.spin_until(lambda: len(diag) >= k + 80, 20.0)
-    msgs = [m.status[0] for _, m in diag.items[k:]]
-    paced = [s for s in msgs if "real-time factor" in s.message]
-    assert not paced, [s.message for s in paced[:3]]
-    achieved = [float(diag_values_of(s)["realtime factor achieved"]) for s in msgs]
-    assert min(achieved) > 0.5, achieved
-    res = client.set_parameters([Parameter("node.publish_rate", value=50.0),
-                                 Parameter("node.diagnostics_rate", value=5.0)])
-    assert all(r.successful for r in res)
+    try:
+        diag = inboxes["diag"]
+        fresh_diag(client, inboxes, 8)           # the periods of the change are past
+        k = len(diag)
+        assert client.spin_until(lambda: len(diag) >= k + 80, 20.0)
+        msgs = [m.status[0] for _, m in diag.items[k:]]
+        paced = [s for s in msgs if "real-time factor" in s.message]
+        assert not paced, [s.message for s in paced[:3]]
+        achieved = [float(diag_values_of(s)["realtime factor achieved"]) for s in msgs]
+        assert min(achieved) > 0.5, achieved     # (0 in three periods of four, before)
+    finally:
+        res = client.set_parameters([Parameter("node.publish_rate", value=50.0),
+                                     Parameter("node.diagnostics_rate", value=5.0)])
+        assert all(r.successful for r in res)
 
 
 def diag_values_of(status) -> dict[str, str]:

@@ -47,11 +47,10 @@ def tiny_disk(tmp_path):
 
 def fill(disk: Path) -> None:
     """Leave no byte free on ``disk``."""
-    with open(disk / "filler", "wb") as f:
+    with open(disk / f"filler{len(list(disk.glob('filler*')))}", "wb", buffering=0) as f:
         try:
             while True:
                 f.write(b"\0" * 4096)
-                f.flush()
         except OSError:
             pass
 

@@ -22,10 +22,11 @@ from riser_ros.cli import main
 from riser_ros.model import Simulator
 from riser_ros.model.input_guard import reason_of
 from riser_ros.model.plausibility import implausibility
-from riser_ros.model.static_admission import REASON
 from test_statics import fd_line, stepped_current
 
 N_EL = 100
+#: The rejection reason (riser_ros.model.static_admission.REASON).
+REASON = "implausible_static_state"
 
 
 @pytest.fixture(scope="module")

@@ -55,6 +55,9 @@ from .parameters import CURRENT_KEYS
 
 #: Shortest interval [s] between two repeated warnings.
 LOG_THROTTLE = 2.0
+#: A node without a tick for this long [s] (or two tick periods and a diagnostics period, if
+#: longer) has its pace judged up to now: a stall shows as one.
+STALL_S = 1.0
 
 
 def _time_msg(ns: int) -> Time:
@@ -80,6 +83,7 @@ class RiserNode(Node):
         self._steps = diag.StepTimer()
         self._period = diag.Period(sim0=self._sim.time)
         self._pace = diag.PaceWindow()
+        self._paced: float | None = None     # the last pace judged [-]
         self._rejections = RejectionCounter()
         self._resets = 0
         self._reset_cause: str | None = None
@@ -164,6 +168,7 @@ class RiserNode(Node):
             nd = new.node
             self._pacer.configure(nd.realtime_factor, nd.max_catchup_steps, nd.publish_rate)
             self._pace.restart()
+            self._paced = None
             self._restart_tick_timer()
         if "node.diagnostics_rate" in changed:
             self._restart_diag_timer()
@@ -304,9 +309,13 @@ class RiserNode(Node):
         now_ns = self.get_clock().now().nanoseconds
         nd = self._cfg.node
         # judged between tick starts (a period may hold no tick); None: no tick to judge yet
-        paced = self._pace.take(now_wall, sim.time, 2.0 / nd.publish_rate + 1.0 / nd.diagnostics_rate)
+        paced = self._pace.take(now_wall, sim.time,
+                                max(STALL_S, 2.0 / nd.publish_rate + 1.0 / nd.diagnostics_rate))
+        if paced is not None:
+            self._paced = paced
         values = {
-            "realtime factor achieved": (sim.time - per.sim0) / wall if paced is None else paced,
+            "realtime factor achieved": ((sim.time - per.sim0) / wall if self._paced is None
+                                         else self._paced),
             "realtime factor target": pacer.realtime_factor,
             "simulated time [s]": sim.time,
             "paused": self._paused,
@@ -392,6 +401,7 @@ class RiserNode(Node):
             self._pacer.resync()
             self._steps.resync()
             self._pace.restart()
+            self._paced = None
             self._restart_tick_timer()
         state = "paused" if self._paused else "running"
         response.success = True
