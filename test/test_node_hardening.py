@@ -384,3 +384,30 @@ def test_ros_security_requested_but_unavailable_is_one_line(tmp_path, module):
                                   .replace("scenario", "riser_scenario"))]
         assert len(line) == 1, res.stderr
         assert "docs/security.md" in line[0]
+
+
+def test_the_permissions_template_grants_every_topic_of_the_table_to_its_enclave():
+    """config/security/permissions.xml names the run format's topics (DDS names rt/...): the
+    node publishes every output and subscribes to every input, the inputs enclave publishes
+    the inputs only, and only the operator publishes service requests to the node."""
+    import xml.etree.ElementTree as ET
+    from riser_ros.recording import run_format as rf
+    root = ET.parse(REPO / "config" / "security" / "permissions.xml").getroot()
+    grants = {g.get("name"): g for g in root.iter("grant")}
+    assert set(grants) == {"/riser_ros/riser_node", "/riser_ros/inputs",
+                           "/riser_ros/operator"}
+
+    def topics(grant, kind):
+        return {t.text for t in grants[grant].find("allow_rule").find(kind).iter("topic")}
+    dds = {t.name: "rt/" + t.name.lstrip("/") for t in rf.TOPICS}
+    node_pub, node_sub = topics("/riser_ros/riser_node", "publish"), \
+        topics("/riser_ros/riser_node", "subscribe")
+    assert {dds[t.name] for t in rf.OUTPUTS} <= node_pub
+    assert {dds[t.name] for t in rf.INPUTS} <= node_sub
+    assert {dds[t.name] for t in rf.INPUTS} <= topics("/riser_ros/inputs", "publish")
+    assert not any(t.startswith("rq/") for t in topics("/riser_ros/inputs", "publish"))
+    assert "rq/riser_node/*Request" in topics("/riser_ros/operator", "publish")
+    assert "rq/riser_node/*Request" in node_sub and "rr/riser_node/*Reply" in node_pub
+    for g in grants.values():
+        assert g.find("subject_name").text == f"CN={g.get('name')}"
+        assert g.find("default").text == "DENY"

@@ -102,3 +102,57 @@ def test_steps_per_publish():
         Pacer(0.001, -1.0, 10, 50.0)
     with pytest.raises(ValueError):
         Pacer(0.001, 1.0, 0, 50.0)
+
+
+def test_a_reset_keeps_the_clock_reference():
+    """Issue 20, defect 7: a reset (restart) used to drop the clock reference, so the tick
+    after it stepped nothing; a reset before every tick froze the simulated time. The time
+    a reset takes is now owed as any other."""
+    p = Pacer(0.001, 1.0, 2000, 50.0)
+    p.plan(0)
+    assert p.plan(20 * MS).steps == 20
+    for k in range(2, 6):
+        p.restart()                               # a reset between every two ticks
+        assert p.plan(k * 20 * MS).steps == 20
+    assert p.steps == 20                          # counted from the last reset
+
+
+def test_steps_not_run_are_overrun_in_real_time_and_owed_when_as_fast():
+    """Issue 20, defect 8: steps a tick could not run in its wall time (unrun) are dropped
+    and counted as overrun in real-time mode, and left to the next ticks when as fast as
+    possible (the publish boundaries stay those of the simulated time)."""
+    p = Pacer(0.001, 1000.0, 1_000_000, 50.0)
+    p.plan(0)
+    plan = p.plan(20 * MS)                        # 20 s of simulated time owed
+    assert plan.steps == 20_000
+    p.unrun(19_000)
+    assert p.dropped_total == 19_000 and p.steps == 1000
+    f = Pacer(0.001, 0.0, 2000, 50.0)
+    assert f.plan(0).steps == 20
+    f.unrun(15)
+    assert f.dropped_total == 0
+    nxt = f.plan(0)
+    assert (nxt.steps, nxt.publish) == (15, True)
+
+
+def test_a_tick_stops_stepping_once_its_wall_time_is_used():
+    """run_within on a fake clock (each step takes 1 ms): at most one slice past the budget,
+    every step when they fit, and exceptions pass through."""
+    from riser_ros.model.tick_budget import FIRST_SLICE, run_within
+    clock = [0.0]
+    calls = []
+
+    def step(k):
+        calls.append(k)
+        clock[0] += 1e-3 * k
+    done = run_within(step, 1_000_000, 0.5, clock=lambda: clock[0])
+    assert sum(calls) == done
+    assert 0.5 <= clock[0] <= 0.5 + 1e-3 * FIRST_SLICE
+    calls.clear()
+    clock[0] = 0.0
+    assert run_within(step, 30, 0.5, clock=lambda: clock[0]) == 30 and calls == [30]
+
+    def bad(k):
+        raise ArithmeticError("non-finite")
+    with pytest.raises(ArithmeticError):
+        run_within(bad, 10, 0.5)
