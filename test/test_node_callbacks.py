@@ -22,7 +22,6 @@ from rclpy.node import Node
 from std_srvs.srv import SetBool
 
 import riser_ros.ros.node as node_module
-from riser_ros.ros.diagnostics import PaceWindow
 from riser_ros.ros.node import RiserNode
 from test_node_harness import CONFIG, REPO, STARTUP_TIMEOUT, new_domain, ros_env
 
@@ -185,6 +184,7 @@ def test_the_pace_is_judged_between_tick_starts():
     """PaceWindow: periods without a tick judge nothing; a window between ticks gives the
     simulated time over the wall time of those ticks; a node with no tick for longer than
     the stall time is judged up to now (a stall still shows)."""
+    from riser_ros.ros.diagnostics import PaceWindow
     w = PaceWindow()
     assert w.take(0.0, 0.0, 1.0) is None
     w.tick(10.0, 5.0)
