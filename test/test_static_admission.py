@@ -135,3 +135,25 @@ def test_riser_static_and_sim_refuse_an_implausible_configuration(delta_flume, c
     err = capsys.readouterr().err.strip()
     assert rc == 2
     assert len(err.splitlines()) == 1 and "implausible" in err, err
+
+
+@pytest.mark.parametrize("inputs", [
+    {"current": (0.8, 0.3)},
+    {"current": [[0.0, 0.2, 0.0], [6.0, 1.5, -0.4], [13.12, 0.0, 0.0]]},
+    {"current": (1.0, 0.0), "top_tension": 1500.0, "flow_rate": 0.004},
+])
+def test_the_admission_solves_the_static_state_of_model_statics(sim, inputs):
+    """The admission keeps its factorisations (model/static_admission.py); its static state
+    is model/statics.py's solve_static for the same inputs (to round-off: 1e-11 of the
+    largest value), so the two cannot drift apart unnoticed."""
+    from riser_ros.model.current_field import CurrentField
+    from riser_ros.model.statics import solve_static
+    c = sim.config.current
+    field = CurrentField.from_input(sim.riser.z, inputs["current"], c.z_min, c.z_max)
+    top = inputs.get("top_tension", sim.top_tension)
+    u = sim.riser.props.flow_speed(inputs.get("flow_rate", 0.0))
+    disp, wall, moments = sim._admission.state(sim.riser, field, top, u, sim.drag_factor)
+    ref = solve_static(sim.riser, field, top, u, sim.drag_factor)
+    for mine, theirs in ((disp, ref.displacement), (wall, ref.wall_tension),
+                         (moments, ref.bending_moment)):
+        np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-11 * np.abs(theirs).max())
