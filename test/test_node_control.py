@@ -164,17 +164,25 @@ def test_reset_returns_to_the_static_state(rig):
 
 def test_record_service_stops_and_starts_recordings(rig):
     """The node records by default; ~/record false finishes the file, true starts a new one,
-    and a second start is refused with the running file's path."""
-    client, node, _ = rig
+    and a second start is refused with the running file's path. The service answers at once
+    ("stopping ...", "starting ..."; issue 20) and the recording worker does the work: the
+    outcome shows in /diagnostics' recording state."""
+    client, node, inboxes = rig
+    diag = inboxes["diag"]
+
+    def recording_state() -> str:
+        return diag_values(diag.last)["recording"]
     stop = client.call(SetBool, "/riser_node/record", SetBool.Request(data=False))
     assert stop.success, stop.message
-    assert stop.message.startswith("recording finished: ")
+    assert stop.message.startswith("stopping the recording ")
+    assert client.spin_until(lambda: recording_state() == "off", 30.0), node.log()
     first = sorted(node.runs.glob("*/*.mcap"))
-    assert len(first) == 1 and (first[0].parent / "metadata.yaml").exists()
+    assert len(first) == 1 and (first[0].parent / "metadata.yaml").exists(), node.log()
     again = client.call(SetBool, "/riser_node/record", SetBool.Request(data=False))
     assert not again.success and again.message == "no recording is running"
     start_ = client.call(SetBool, "/riser_node/record", SetBool.Request(data=True))
-    assert start_.success and start_.message.startswith("recording to ")
+    assert start_.success and start_.message.startswith("starting a recording")
+    assert client.spin_until(lambda: recording_state().startswith("recording "), 20.0)
     twice = client.call(SetBool, "/riser_node/record", SetBool.Request(data=True))
     assert not twice.success and twice.message.startswith("already recording to ")
 

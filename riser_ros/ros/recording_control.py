@@ -44,6 +44,7 @@ class RecordingControl:
         self._now_ns = now_ns
         self._log = logger
         self._recorder: Any = None
+        self._finishing: Any = None            # the recorder the worker is finishing
         self._pending: str | None = None       # "start" / "stop" while the worker is busy
         self._lock = threading.Lock()          # requests and attach/detach, never writes
         self.error: str | None = None          # what stopped the last recording
@@ -113,6 +114,9 @@ class RecordingControl:
         if rec is None:
             if self._pending == "start":
                 return "starting"
+            finishing = self._finishing
+            if finishing is not None:
+                return f"finishing {finishing.path}"
             return "off" if self.error is None else f"error: {self.error}"
         st = rec.status
         return (f"recording {st.path}: {st.message_count} messages, {st.bytes_written} bytes, "
@@ -158,7 +162,11 @@ class RecordingControl:
             self._finish(rec)
 
     def _finish(self, rec: Any) -> None:
-        status = rec.close()
+        self._finishing = rec
+        try:
+            status = rec.close()
+        finally:
+            self._finishing = None
         if status.error:
             self.error = status.error      # with what became of the file
             where = _where(rec)
