@@ -97,11 +97,11 @@ def alive(client, node, inboxes) -> None:
 
 def send_until_counted(client, inboxes, pub, msg, key: str, tries: int = 10) -> dict:
     """Publish ``msg`` (best effort) until /diagnostics' ``key`` grows; the values then."""
-    before = int(fresh_diag(client, inboxes, 1)[key])
+    before = int(fresh_diag(client, inboxes, 1).get(key, 0))
     for _ in range(tries):
         pub.publish(msg)
         now = fresh_diag(client, inboxes, 2)
-        if int(now[key]) > before:
+        if int(now.get(key, 0)) > before:
             return now
     raise AssertionError(f"{key} never grew")
 
@@ -116,7 +116,7 @@ def test_a_parameter_of_type_42_is_refused_and_the_node_keeps_running(rig):
     did not catch it and the node exited 1. Now each such parameter is refused with a
     reason, the others of the request are still set, and the fault is counted."""
     client, node, inboxes, _ = rig
-    before = int(fresh_diag(client, inboxes, 1)["callback errors parameter"])
+    before = int(fresh_diag(client, inboxes, 1).get("callback errors parameter", 0))
     req = SetParameters.Request(parameters=[
         bad_parameter(), ParameterMsg(name="marker.displacement_scale",
                                       value=ParameterValue(type=3, double_value=2.0))])
@@ -153,6 +153,10 @@ def test_inputs_with_an_implausible_static_state_are_rejected_not_reset_into(rig
     assert not refused.successful and "implausible" in refused.reason
     d = fresh_diag(client, inboxes, 3)
     assert d["solver resets total"] == resets
+    # the admitted band current is the core's, derived from the riser: below the 5 m/s sent
+    assert float(d["admitted band current [m/s]"]) == pytest.approx(
+        sim.band_current_limit(), rel=1e-5)
+    assert 1.0 < sim.band_current_limit() < 5.0
     assert float(d["flow rate [m^3/s]"]) == 0.0
     ref = Riser(cfg).static_state().displacement
     last = np.asarray(inboxes["disp"].last.data).reshape(-1, 3)
@@ -201,16 +205,19 @@ def test_a_storm_of_resets_does_not_stop_the_simulated_time(rig):
 
 # -- defect 8 ----------------------------------------------------------------------------------
 def test_pacing_that_asked_for_14_s_ticks_is_bounded_and_can_be_undone(rig):
-    """realtime_factor 1000 with max_catchup_steps 1e6 made one tick 14.4 s long and the
-    request to undo it timed out. A tick now stops at one timer period of wall time and
-    counts the rest as overrun; undoing it is answered at once."""
+    """realtime_factor 1000 with max_catchup_steps 1e6 made one tick 14.4 s long (at 100
+    elements; each tick owed more than the one before until the cap) and the request to
+    undo it timed out. A tick now stops at one timer period of wall time (20 ms) and counts
+    the rest as overrun; undoing it is answered at once. (The bound below is 50 periods:
+    a tick that long is the defect, not load; here the ticks grew to seconds.)"""
     client, node, inboxes, _ = rig
     res = client.set_parameters([Parameter("node.max_catchup_steps", value=1_000_000),
                                  Parameter("node.realtime_factor", value=1000.0)])
     assert all(r.successful for r in res)
-    d = fresh_diag(client, inboxes, 4)
+    d = fresh_diag(client, inboxes, 6)
     assert int(d["overrun steps in period"]) > 0
     assert d.get("realtime factor target") == "1000"
+    assert float(d["longest tick [ms]"]) < 1000.0, d
     res = client.set_parameters([Parameter("node.realtime_factor", value=1.0),
                                  Parameter("node.max_catchup_steps", value=2000)],
                                 timeout=10.0)

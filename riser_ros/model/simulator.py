@@ -457,14 +457,17 @@ class Simulator:
             p.water_density, drag_coefficient, p.outer_diameter)
         self._admission.check(self.riser, field, top, p.flow_speed(q), kd, what)
 
-    def band_current_limit(self) -> float:
-        """The largest uniform current [m/s] over the band current.z_min..z_max admitted
-        now (:meth:`~.static_admission.StaticAdmission.band_current_limit`)."""
+    def band_current_limit(self, z_min: float | None = None, z_max: float | None = None
+                           ) -> float:
+        """The largest uniform current [m/s] over the band z_min..z_max [m] (default
+        current.z_min..z_max) admitted now
+        (:meth:`~.static_admission.StaticAdmission.band_current_limit`)."""
         c, p = self.config.current, self.riser.props
         ramp = self._ramps.get("flow")
         q = self._flow_rate if ramp is None else float(ramp.end)
-        return self._admission.band_current_limit(self.riser, c.z_min, c.z_max,
-                                                  self._top_tension, p.flow_speed(q), self._kd)
+        return self._admission.band_current_limit(
+            self.riser, c.z_min if z_min is None else z_min, c.z_max if z_max is None else z_max,
+            self._top_tension, p.flow_speed(q), self._kd)
 
     def set_top_tension(self, top_tension: float) -> None:
         """Set the applied wall top tension [N]; a tension that leaves T_e non-positive anywhere

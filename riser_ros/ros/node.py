@@ -337,6 +337,8 @@ class RiserNode(Node):
             values[f"rejected {reason}"] = count
         top_x, top_y = sim.top_displacement
         values.update({"flow rate [m^3/s]": sim.flow_rate, "top tension [N]": sim.top_tension,
+                       "admitted band current [m/s]": sim.band_current_limit(
+                           self._cfg.current.z_min, self._cfg.current.z_max),
                        "top displacement x [m]": float(top_x),
                        "top displacement y [m]": float(top_y),
                        "recording": self._recording.state()})

@@ -49,15 +49,20 @@ class GuardedParameterService(ParameterService):
             try:
                 out.append(Parameter.from_parameter_msg(p))
             except (ValueError, TypeError) as exc:
-                raise ValueError(f"{p.name}: invalid parameter value (type "
-                                 f"{p.value.type}): {describe(exc)}") from None
+                raise ValueError(f"{p.name}: invalid parameter value of type "
+                                 f"{p.value.type} ({exc})") from None
         return out
 
     def _set(self, messages) -> SetParametersResult:
         """Set ``messages`` atomically; a refusal (with the reason) instead of any exception."""
         node = self._get_node()
         try:
-            return node.set_parameters_atomically(self._parameters_of(messages))
+            params = self._parameters_of(messages)
+        except ValueError as exc:      # a value rclpy cannot even represent (type 42)
+            self._faults.record("parameter", exc, "set_parameters")
+            return _refused(str(exc))
+        try:
+            return node.set_parameters_atomically(params)
         except ParameterNotDeclaredException as exc:
             return _refused(str(exc))
         except Exception as exc:  # noqa: BLE001 - a request must never end the node
