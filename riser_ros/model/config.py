@@ -29,6 +29,7 @@ from typing import Any, ClassVar, Iterable, Mapping
 
 import yaml
 
+from .bounded_yaml import load_text, read_text
 from .config_fields import ConfigError, FieldSpec, Section, declare
 from .current_field import INTERPOLATIONS
 from .hydrodynamics import MAX_CURRENT_SPEED
@@ -173,6 +174,10 @@ class CurrentConfig(Section):
     profile_interpolation: str = declare("linear", "-", "profile between its points: linear, "
                                          "or bins (each value held over its bin, edges midway "
                                          "between points)", runtime=True)
+    max_profile_points: int = declare(500, "-", "most points (rows) of a current profile "
+                                      "accepted, from current.profile or the current_profile "
+                                      "topic (beyond: refused, reason too_many_points)",
+                                      "[2, 100000]")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "profile", tuple(self.profile))
@@ -180,6 +185,9 @@ class CurrentConfig(Section):
         object.__setattr__(self, "profile", tuple(float(v) for v in self.profile))
         _check(len(self.profile) % 3 == 0, "current.profile",
                f"must hold (z, c_x, c_y) triples, got {len(self.profile)} values")
+        _check(len(self.profile) <= 3 * self.max_profile_points, "current.profile",
+               f"{len(self.profile) // 3} points beyond current.max_profile_points = "
+               f"{self.max_profile_points}")
         _check(self.profile_interpolation in INTERPOLATIONS, "current.profile_interpolation",
                f"must be one of {', '.join(INTERPOLATIONS)}, got {self.profile_interpolation!r}")
 
@@ -333,7 +341,7 @@ class SolverConfig(Section):
 
     SECTION = "solver"
     n_elements: int = declare(100, "-", "number of finite elements", "[2, 5000]")
-    dt: float = declare(0.001, "s", "fixed solver time step", "(0, 1]")
+    dt: float = declare(0.001, "s", "fixed solver time step", "[1e-6, 1]")
     rho_inf: float = declare(0.8, "-", "generalized-alpha spectral radius at infinite "
                              "frequency (1 = average-acceleration Newmark)", "[0, 1]")
     kernel: str = declare("compiled", "-", "step kernel: compiled (Numba) or numpy (the "
@@ -455,6 +463,19 @@ class FatigueConfig(Section):
 
 
 @dataclass(frozen=True)
+class ControlConfig(Section):
+    """Who may control the running node (docs/security.md): with both false, a node on a
+    shared domain can still be fed inputs, but not reset, paused, made to record or
+    reconfigured. Read by the node only."""
+
+    SECTION = "control"
+    services: bool = declare(True, "-", "offer the ~/reset, ~/pause and ~/record services "
+                             "(false: not created)")
+    parameters_writable: bool = declare(True, "-", "accept parameter sets at run time "
+                                        "(false: every set is refused with a reason)")
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration; sections as in the YAML."""
 
@@ -470,6 +491,7 @@ class Config:
     recording: RecordingConfig = field(default_factory=RecordingConfig)
     analysis: AnalysisConfig = field(default_factory=AnalysisConfig)
     fatigue: FatigueConfig = field(default_factory=FatigueConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)
 
     def __post_init__(self) -> None:
         t, limit = self.top, self.top.limit(self.riser.length)
@@ -513,32 +535,22 @@ def _section_class(name: str) -> type:
 def _coerce(cls: type, key: str, name: str, value: Any) -> Any:
     """Convert a YAML/CLI value to the type of the field's default, or raise ConfigError."""
     default = {f.name: f.default for f in fields(cls)}[name]
+    # no text for a number or a truth value: a quoted '100' in a file is a string, as it is
+    # to ROS (its parameter would be a string, refused by the node's declared type)
     if isinstance(default, bool):
-        if isinstance(value, str) and value.lower() in ("true", "false"):
-            return value.lower() == "true"
         _check(isinstance(value, bool), key, f"must be true or false, got {value!r}")
         return value
     if isinstance(default, int):
-        if isinstance(value, str):
-            try:
-                value = int(value)
-            except ValueError:
-                raise ConfigError(f"{key}: must be an integer, got {value!r}") from None
         _check(isinstance(value, int) and not isinstance(value, bool), key,
                f"must be an integer, got {value!r}")
         return value
     if isinstance(default, float):
-        if isinstance(value, str):
-            try:
-                value = float(value)
-            except ValueError:
-                raise ConfigError(f"{key}: must be a number, got {value!r}") from None
         _check(isinstance(value, (int, float)) and not isinstance(value, bool), key,
                f"must be a number, got {value!r}")
         return float(value)
     if isinstance(default, tuple):
         if isinstance(value, str):
-            value = yaml.safe_load(value) if value.strip() else []
+            value = load_text(value, key) if value.strip() else []
         _check(isinstance(value, (list, tuple)), key, f"must be a list, got {value!r}")
         flat: list[float] = []
         for v in value:
@@ -620,10 +632,7 @@ def parse_override(text: str) -> tuple[str, Any]:
         raise ConfigError(f"override {text!r}: expected key=value")
     key, raw = text.split("=", 1)
     key = key.strip()
-    try:
-        value = yaml.safe_load(raw)
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{key}: cannot parse value {raw!r}: {exc}") from None
+    value = load_text(raw, f"--set {key}")
     if isinstance(value, str) or value is None:
         value = raw.strip()
     return key, value
@@ -642,7 +651,7 @@ def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str
     mapping; ``None`` gives the defaults. Overrides are applied after the file."""
     if path is None:
         return apply_overrides(Config(), overrides)
-    return config_from_yaml(Path(path).read_text(), overrides, source=str(path))
+    return config_from_yaml(read_text(path, "parameter file"), overrides, source=str(path))
 
 
 def _deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
@@ -692,10 +701,10 @@ def config_from_yaml(text: str, overrides: list[str] | tuple[str, ...] = (),
                      source: str = "<yaml>") -> Config:
     """The :class:`Config` of a parameter file's text (see :func:`load_config` and
     :func:`node_parameters`)."""
-    try:
-        data = yaml.safe_load(text) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{source}: not valid YAML: {' '.join(str(exc).split())}") from None
+    data = load_text(text, source)
+    if data is None:   # an empty file is a mistake (a wrong path, a cut copy), not the defaults
+        raise ConfigError(f"{source}: empty parameter file (for the defaults, write "
+                          f"'{NODE_NAME}: {{ros__parameters: {{}}}}')")
     if not isinstance(data, Mapping):
         raise ConfigError(f"{source}: not a YAML mapping")
     return apply_overrides(from_dict(node_parameters(data, source)), overrides)

@@ -100,23 +100,37 @@ def solve_static(riser: Riser, current, top_tension: float | None = None,
 
 def _spring_fixed_point(riser: Riser, t0: float, k_s: float, transverse, u0: np.ndarray
                         ) -> tuple[float, np.ndarray]:
-    """(T [N], u (n_t, 2)) with T = t0 + k_s dL(u(T)) by the secant method on
-    g(T) = T - t0 - k_s dL(u(T)) (g increases with T: dL falls as the tension rises)."""
+    """(T [N], u (n_t, 2)) with T = t0 + k_s dL(u(T)): the root of g(T) = T - t0 - k_s dL(T),
+    which increases with T (dL falls as the tension rises) and is bracketed by [t0,
+    t0 + k_s dL(t0)] (g <= 0 at t0, >= 0 there); the secant kept inside the bracket
+    (regula falsi with the Illinois halving), so it converges whatever the load."""
     def g(t: float, u: np.ndarray) -> float:
         return t - t0 - k_s * geometric_shortening(riser, u)
 
-    t_a, u_a = t0, u0
-    g_a = g(t_a, u_a)
-    t_b = t0 - g_a
-    u_b = transverse(t_b)
-    g_b = g(t_b, u_b)
-    for _ in range(100):
-        if abs(g_b) <= SPRING_TOLERANCE * t0 or g_b == g_a:
-            return t_b, u_b
-        t_c = t_b - g_b * (t_b - t_a) / (g_b - g_a)
-        t_a, g_a = t_b, g_b
-        t_b = t_c
-        u_b = transverse(t_b)
-        g_b = g(t_b, u_b)
-    raise ArithmeticError(f"the top spring's static tension did not converge ({t_b:.6g} N, "
-                          f"residual {g_b:.3g} N)")
+    lo, g_lo, u_lo = t0, g(t0, u0), u0
+    hi = t0 - g_lo
+    u_hi = transverse(hi)
+    g_hi = g(hi, u_hi)
+    if g_lo == 0.0:
+        return lo, u_lo
+    side = 0
+    for _ in range(200):
+        if abs(g_hi) <= SPRING_TOLERANCE * t0:
+            return hi, u_hi
+        if abs(g_lo) <= SPRING_TOLERANCE * t0:
+            return lo, u_lo
+        t = hi - g_hi * (hi - lo) / (g_hi - g_lo)
+        u = transverse(t)
+        gt = g(t, u)
+        if gt > 0:
+            hi, g_hi, u_hi = t, gt, u
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+        else:
+            lo, g_lo, u_lo = t, gt, u
+            if side == -1:
+                g_hi *= 0.5
+            side = -1
+    raise ArithmeticError(f"the top spring's static tension did not converge (between "
+                          f"{lo:.6g} and {hi:.6g} N)")
