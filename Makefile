@@ -21,6 +21,8 @@ $(STAMP): setup.py setup.cfg package.xml
 	rm -rf build
 	$(PY) -m pip install --quiet .
 	$(PY) -m riser_ros.ros_executables $(VENV)
+	# the step kernel into Numba's cache now, so that no start waits for its compile
+	$(VENV)/bin/riser compile
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -36,8 +36,8 @@ setup(
     python_requires=">=3.10",
     entry_points={
         "console_scripts": [
-            "riser = riser_ros.cli:main",
             # through riser_ros.ros.startup: Ctrl-C while Python imports ends them quietly
+            "riser = riser_ros.ros.startup:riser",
             "riser_node = riser_ros.ros.startup:riser_node",
             "riser_scenario = riser_ros.ros.startup:riser_scenario",
         ],

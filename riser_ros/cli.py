@@ -11,13 +11,21 @@
               [--json]
     riser sweep SWEEP.yaml [--scheduler tcp://HOST:8786] [--workers N] [--out DIR] [--record]
               [--resume] [--json]
+    riser compile [CONFIG ...] [--set key=value ...]
+
+Signals: SIGINT or SIGTERM ends a command with 130 or 143; ``riser sim`` first finishes the
+recording it has begun, and ignores further signals while it does.
 """
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # run as a program: Ctrl-C during the imports ends it quietly
+    from .ros import startup  # noqa: F401
+
 import argparse
 import json
 import math
+import signal
 import sys
 from pathlib import Path
 from typing import Any, Sequence
@@ -140,7 +148,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
             cfg, args.duration, events, sample_rate=args.sample_rate, progress=progress,
             on_sample=None if rec is None else rec.on_sample,
             on_event=None if rec is None else rec.on_event,
-            live_fatigue=False)    # the recording counts fatigue live on the samples it takes
+            live_fatigue=False,    # the recording counts fatigue live on the samples it takes
+            kernel_compile="background")   # a cold Numba cache: start on numpy at once
     finally:
         status = rec.close() if rec is not None else None
     summary = summarise(cfg, result)
@@ -164,6 +173,44 @@ def cmd_sim(args: argparse.Namespace) -> int:
     if summary["recording"]:
         text.append(f"  recording: {summary['recording']}")
     _emit(args, summary, "\n".join(text))
+    return 0
+
+
+def shipped_configs() -> list[Path]:
+    """The installed parameter files ``share/riser_ros/config/*.yaml`` (pip and colcon
+    installs; a checkout's ``config/``), those with a ``ros__parameters`` section."""
+    pkg = Path(__file__).resolve().parent
+    for folder in (pkg.parents[3] / "share" / "riser_ros" / "config",
+                   Path(sys.prefix) / "share" / "riser_ros" / "config", pkg.parent / "config"):
+        files = sorted(f for f in folder.glob("*.yaml") if "ros__parameters" in f.read_text())
+        if files:
+            return files
+    return []
+
+
+#: The variants ``riser compile`` compiles each config in (the kernel's arguments may differ
+#: with the hooks: each variant goes through the Simulator's own compile path).
+COMPILE_VARIANTS = ((), ("viv.enabled=true",))
+
+
+def cmd_compile(args: argparse.Namespace) -> int:
+    import time
+    from .model.kernel_cache import cache_directory
+    configs = list(args.config) or shipped_configs()
+    if not configs:
+        raise ValueError("no config given and none installed (share/riser_ros/config)")
+    print(f"riser compile: Numba's cache of the step kernel is {cache_directory()}")
+    for path in configs:
+        for variant in COMPILE_VARIANTS:
+            cfg = load_config(path, list(variant) + list(args.set or []) +
+                              ["solver.kernel=compiled"])
+            t0 = time.perf_counter()
+            sim = Simulator(cfg, start="rest", kernel_compile="wait")
+            if sim.kernel != "compiled":
+                raise ValueError(f"{path}: the compiled kernel is not available (is numba "
+                                 "installed?)")
+            print(f"  {path} {' '.join(variant) or '(as it is)'}: ready in "
+                  f"{time.perf_counter() - t0:.1f} s")
     return 0
 
 
@@ -256,6 +303,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_modes)
     p = with_config("static", "static state under the configured current and flow")
     p.set_defaults(func=cmd_static)
+    p = sub.add_parser("compile", help="compile the step kernel into Numba's cache (for the "
+                                       "shipped configs, each also with VIV on), so that no "
+                                       "start waits for it")
+    p.add_argument("config", type=Path, nargs="*",
+                   help="parameter files (default: the installed config/*.yaml)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a parameter in each of them")
+    p.set_defaults(func=cmd_compile)
     p = with_config("sim", "time-domain run with a steady or stepped current and flow rate")
     p.add_argument("--duration", type=float, default=60.0, help="simulated time [s]")
     p.add_argument("--current", action="append", metavar="SPEED[,DIR][@T]",
@@ -344,17 +399,48 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM (``signum``) stopped the command."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _ignore(signum: int, frame) -> None:
+    """Further signals while a stopped command finishes (its recording) do nothing."""
+
+
+def _interrupt(signum: int, frame) -> None:
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _ignore)
+    raise Interrupted(signum)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    import threading
+    saved = {}
+    if threading.current_thread() is threading.main_thread():
+        saved = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+        for sig, handler in saved.items():
+            if handler is not signal.SIG_IGN:   # a background job of a shell stays immune
+                signal.signal(sig, _interrupt)
+    try:
+        return _run(build_parser().parse_args(argv))
+    finally:
+        for sig, handler in saved.items():   # (main() called in-process, e.g. by a test)
+            signal.signal(sig, handler)
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         return int(args.func(args))
     except (ConfigError, ValueError, OSError) as exc:
         print(f"riser {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         print(f"\nriser {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return 128 + getattr(exc, "signum", signal.SIGINT)
 
 
 if __name__ == "__main__":

@@ -29,7 +29,6 @@ kg/m^2]; ``vs`` (VIV state) = [weight, count, amplification count].
 from __future__ import annotations
 
 import inspect
-import os
 import sys
 import time
 from typing import TYPE_CHECKING
@@ -39,6 +38,7 @@ import scipy.sparse as sp
 
 from .dynamic_system import FLOW_REBUILD
 from .integrator import csr_triple
+from .kernel_cache import call_if_cached
 from .step_kernel import run_steps
 from .tension_variation import TensionVariation
 from .top_motion import TopMotion
@@ -82,29 +82,6 @@ def unsupported_hooks(sim: "Simulator") -> list[str]:
     """Names of the simulator's hooks without a compiled piece (empty: the kernel can run)."""
     return [type(h).__name__ for h in sim.hooks
             if type(h) not in (TensionVariation, VivCoupling, TopMotion)]
-
-
-def _kernel_sources() -> list[str]:
-    """The source files compiled into run_steps (Numba's cache keys on its own file only)."""
-    from . import banded_kernel, step_kernel
-    return [step_kernel.__file__, banded_kernel.__file__]
-
-
-def _cache_fresh() -> bool:
-    """Whether Numba's cache holds the kernel for the present sources (no compile needed).
-    A cache older than any kernel source (e.g. banded_kernel.py edited in a symlink install,
-    which Numba would not notice) is flushed so that the kernel is compiled again."""
-    try:
-        cache = run_steps._cache
-        index = cache._cache_file._index_path
-        if not os.path.exists(index):
-            return False
-        if os.path.getmtime(index) < max(os.path.getmtime(f) for f in _kernel_sources()):
-            cache.flush()
-            return False
-        return True
-    except (AttributeError, OSError, TypeError):
-        return False
 
 
 class CompiledStep:
@@ -283,15 +260,26 @@ class CompiledStep:
         t_last = sim._time0 + (sim.step_count - 1) * sim.dt
         sim._ramp_inputs(t_last + (1.0 - sim.params.alpha_f) * sim.dt)
 
+    def load_cached(self) -> bool:
+        """Make the kernel ready for this simulator's terms from Numba's cache alone (a call
+        of zero steps); False, with nothing compiled, when the cache does not hold it."""
+        global _COMPILED
+        args, _, _ = self._args(0)
+        if call_if_cached(run_steps, args):
+            _COMPILED = True
+            return True
+        return False
+
     def compile(self, out=None) -> float:
         """Compile the kernel for this simulator's terms (a call of zero steps), printing to
         ``out`` (default stderr) when Numba's cache misses; returns the time taken [s]."""
         global _COMPILED
         t0 = time.perf_counter()
-        if not _COMPILED and not _cache_fresh():
-            print(f"compiling the step kernel (first start after install, ~{COMPILE_SECONDS} s)",
-                  file=out or sys.stderr, flush=True)
-        args, _, _ = self._args(0)
-        run_steps(*args)
+        if not self.load_cached():
+            if not _COMPILED:
+                print(f"compiling the step kernel (first start after install, "
+                      f"~{COMPILE_SECONDS} s)", file=out or sys.stderr, flush=True)
+            args, _, _ = self._args(0)
+            run_steps(*args)
         _COMPILED = True
         return time.perf_counter() - t0

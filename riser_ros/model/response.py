@@ -27,7 +27,6 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.signal import welch
 
 from .modes import Modes, compute_modes
 from .viv_coupling import inline_directions
@@ -149,6 +148,7 @@ def dominant_frequency(signal: np.ndarray, dt: float) -> float:
         raise ValueError(f"{x.shape[0]} samples: too few for a spectrum")
     x = x - x.mean(axis=0)
     n = x.shape[0]
+    from scipy.signal import welch   # here: its import costs a start 0.5 to 1 s
     freq, psd = welch(x, fs=1.0 / dt, window="hann", nperseg=min(max(n // 2, 8), n), axis=0,
                       detrend=False)
     total = psd.reshape(psd.shape[0], -1).sum(axis=1)

@@ -78,6 +78,9 @@ class RunResult:
     events: list[InputEvent] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     fatigue: dict[int, FatigueState] = field(default_factory=dict)
+    #: simulated time [s] at which the steps switched from the numpy kernel to the compiled
+    #: one (a background compile, see Simulator's kernel_compile), None if they did not
+    kernel_switch_s: float | None = None
 
 
 def apply_event(sim: Simulator, ev: InputEvent) -> None:
@@ -95,18 +98,19 @@ def apply_event(sim: Simulator, ev: InputEvent) -> None:
 def run_simulation(cfg: Config, duration: float, events: list[InputEvent] = (),
                    sample_rate: float = 50.0, progress: Callable | None = None,
                    on_sample: Callable | None = None, on_event: Callable | None = None,
-                   live_fatigue: bool | None = None) -> RunResult:
+                   live_fatigue: bool | None = None, kernel_compile: str = "wait") -> RunResult:
     """Run ``duration`` [s] from the static state, applying ``events`` at whole steps and
     sampling at ``sample_rate`` [Hz]. ``on_sample(sim, result, i)`` is called once sample i
     of ``result`` is filled, ``on_event(sim, event)`` after each event is applied.
     ``live_fatigue`` (default ``fatigue.enabled``) runs the node's streaming fatigue count into
     ``result.fatigue``, for a recording; a caller that counts the samples afterwards (riser
-    analyze, sweeps) can leave it off and save its cost."""
+    analyze, sweeps) can leave it off and save its cost. ``kernel_compile``: the
+    Simulator's (``"background"`` starts at once on a cold Numba cache)."""
     if not (math.isfinite(duration) and duration >= 0):
         raise ValueError(f"duration must be finite and >= 0, got {duration}")
     if not (math.isfinite(sample_rate) and sample_rate > 0):
         raise ValueError(f"sample rate must be > 0, got {sample_rate}")
-    sim = Simulator(cfg)
+    sim = Simulator(cfg, kernel_compile=kernel_compile)
     dt = sim.dt
     every = max(1, int(round(1.0 / (sample_rate * dt))))
     n_steps = int(math.floor(duration / dt + 1e-9))
@@ -159,6 +163,7 @@ def run_simulation(cfg: Config, duration: float, events: list[InputEvent] = (),
         step = nxt
     out.wall_s = time.perf_counter() - t0
     out.warnings = sim.viv_warnings
+    out.kernel_switch_s = sim.kernel_switch_time
     if progress is not None:
         progress(sim, done=True)
     return out
@@ -186,6 +191,7 @@ def summarise(cfg: Config, result: RunResult) -> dict:
         "realtime_factor": float(duration / max(result.wall_s, 1e-12)),
         "transient_s": window.transient_s, "samples": int(result.time.size),
         "samples_analysed": int(result.time.size - window.start),
+        "kernel_switch_s": result.kernel_switch_s,
     }
     for key in ("max_displacement_m", "max_rms_a_over_d", "dominant_frequency_hz",
                 "dominant_mode"):

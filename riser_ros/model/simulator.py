@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import logging
 import math
+import sys
+import time
 
 import numpy as np
 import scipy.sparse as sp
@@ -57,11 +59,24 @@ class Simulator:
 
     ``start="static"`` begins at the static state under the configured current and flow
     (the seed's t = 0 state); ``start="rest"`` at the undeformed riser.
+
+    ``kernel_compile`` (with ``solver.kernel: compiled``), when Numba's cache does not hold
+    the kernel yet: ``"wait"`` compiles it here, before the first step (10 to 45 s once per
+    install); ``"background"`` steps with the numpy kernel at once and has a child process
+    compile it (:class:`~.kernel_cache.BackgroundCompile`), then switches to the compiled
+    kernel at the first :meth:`step` call after the child is done (``kernel_switch_time``).
+    The two kernels agree to rounding (positions to 1e-11 relative), not bit for bit, so a
+    run that switched depends, to that rounding, on the step at which it switched, i.e. on
+    how long the compile took. With the cache warm both load the kernel and are the same.
     """
 
-    def __init__(self, config: Config, start: str = "static") -> None:
+    def __init__(self, config: Config, start: str = "static",
+                 kernel_compile: str = "wait") -> None:
         if start not in ("static", "rest"):
             raise ValueError(f"start must be 'static' or 'rest', got {start!r}")
+        if kernel_compile not in ("wait", "background"):
+            raise ValueError(f"kernel_compile must be 'wait' or 'background', got "
+                             f"{kernel_compile!r}")
         self.config = config
         self.riser = Riser(config)
         self.params = AlphaParameters.from_rho(config.solver.rho_inf)
@@ -111,14 +126,24 @@ class Simulator:
         self._fallback_noted = False
         #: time to compile (or load from Numba's cache) the step kernel [s]
         self.compile_seconds = 0.0
+        #: simulated time [s] at which a background compile switched the steps from the numpy
+        #: kernel to the compiled one (None: no switch; see ``kernel_compile``)
+        self.kernel_switch_time: float | None = None
+        self._background = None
         if config.solver.kernel == "compiled":
             try:
                 from .compiled_step import CompiledStep   # imports Numba
             except ImportError as exc:   # numba missing: the reference kernel still runs
                 LOG.warning("solver.kernel compiled needs numba (%s): stepping with numpy", exc)
             else:
-                self._compiled = CompiledStep(self)
-                self.compile_seconds = self._compiled.compile()
+                compiled = CompiledStep(self)
+                t0 = time.perf_counter()
+                if kernel_compile == "wait" or compiled.load_cached():
+                    compiled.compile()
+                    self._compiled = compiled
+                else:
+                    self._start_background_compile()
+                self.compile_seconds = time.perf_counter() - t0
 
     # -- construction ----------------------------------------------------------------------
     @property
@@ -622,10 +647,35 @@ class Simulator:
         from .compiled_step import unsupported_hooks
         return "numpy" if unsupported_hooks(self) else "compiled"
 
+    def _start_background_compile(self) -> None:
+        """Step with numpy until a child process has compiled the kernel (kernel_compile)."""
+        from .config import dump_yaml
+        from .kernel_cache import BackgroundCompile
+        self._background = BackgroundCompile(dump_yaml(self.config))
+        print(f"riser_ros: the step kernel is not compiled yet: stepping with numpy meanwhile; "
+              f"process {self._background.pid} compiles it (once per install, 10 to 45 s)",
+              file=sys.stderr, flush=True)
+
+    def _switch_kernel(self) -> None:
+        """The background compile has ended: load its kernel and step with it from now on."""
+        job, self._background = self._background, None
+        from .compiled_step import CompiledStep
+        compiled = CompiledStep(self)
+        if job.succeeded and compiled.load_cached():
+            self._compiled = compiled
+            self.kernel_switch_time = self.time
+            print(f"riser_ros: step kernel compiled: switched from numpy at t = "
+                  f"{self.time:.6g} s", file=sys.stderr, flush=True)
+        else:
+            print("riser_ros: the background compile of the step kernel failed: stepping with "
+                  "numpy (`riser compile` shows why)", file=sys.stderr, flush=True)
+
     def step(self, n: int = 1) -> None:
         """Advance by ``n`` steps of dt [s] (the order of a step: :mod:`.load_hook`) with the
         configured kernel (``solver.kernel``). Raises :class:`NonFiniteStateError` if the
         state is no longer finite (the caller should :meth:`reset`)."""
+        if self._background is not None and self._background.finished:
+            self._switch_kernel()
         if self._compiled is not None:
             from .compiled_step import unsupported_hooks
             other = unsupported_hooks(self)

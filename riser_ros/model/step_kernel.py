@@ -22,6 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
+from . import kernel_cache  # noqa: F401 - the kernels' cache: place and stamp (first)
 from .banded_kernel import (band3_matvec_add, cholesky_solve2, cholesky_solve_b3,
                             csr_matvec_add, csr_matvec_add2, lu_solve)
 

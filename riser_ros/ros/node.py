@@ -63,7 +63,8 @@ class RiserNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self._params = ParameterBridge(self)
         self._cfg = self._params.declare()
-        self._sim = Simulator(self._cfg)
+        # a cold Numba cache: step with numpy at once, switch when a child has compiled it
+        self._sim = Simulator(self._cfg, kernel_compile="background")
         self._z = self._sim.riser.z.copy()
         n = self._sim.riser.n_nodes
         nd = self._cfg.node

@@ -1,6 +1,7 @@
 """Start-up of the ROS executables: a Ctrl-C while Python imports ends the process quietly.
 
-The console scripts ``riser_node`` and ``riser_scenario`` enter here (setup.py), and
+The console scripts ``riser_node``, ``riser_scenario`` and ``riser`` enter here (setup.py; this
+module imports nothing of ROS, so ``riser`` still runs without it), and
 ``python -m riser_ros.ros.node`` / ``.scenario`` / ``.demo`` import this module before anything
 else. Importing it is the point: the first thing it does is make SIGINT and SIGTERM end the
 process at once with status 128 + signal (130 for Ctrl-C, 143 for SIGTERM) and no traceback,
@@ -45,4 +46,10 @@ def riser_node() -> int:
 def riser_scenario() -> int:
     """Console script ``riser_scenario``."""
     from .scenario import main
+    return main()
+
+
+def riser() -> int:
+    """Console script ``riser`` (its ``main()`` takes the signals over: :mod:`riser_ros.cli`)."""
+    from ..cli import main
     return main()

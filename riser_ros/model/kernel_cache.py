@@ -1,0 +1,221 @@
+"""Numba's cache of the compiled step kernel: where it lives, when it is fresh, and compiling
+it in a background process so that a start never waits for the compile.
+
+Importing this module (each Numba kernel module of the package does, before it defines a
+kernel) puts a cache locator of ours in front of Numba's own for the functions of
+``riser_ros/model``:
+
+- the source stamp is one digest of every module of ``riser_ros/model`` that uses Numba
+  (:func:`kernel_sources`), not only the file that defines the function: run_steps calls the
+  banded solves of banded_kernel.py, which Numba alone would not see change. The digest is
+  of the contents, so a reinstall (``pip install --force-reinstall``, which ``make run``
+  does, gives every file a new mtime) keeps the cache;
+- the cache directory (:func:`cache_directory`) is the first of: ``NUMBA_CACHE_DIR`` if set,
+  the package's own ``__pycache__`` if it is writable (a venv, a colcon install), the user's
+  cache ``$XDG_CACHE_HOME/riser_ros`` (default ``~/.cache/riser_ros``; a read-only
+  site-packages), the temporary directory ``riser_ros-<uid>``.
+
+:class:`BackgroundCompile` runs ``python -m riser_ros.model.kernel_cache`` with a config on
+its stdin: that child builds a :class:`~.simulator.Simulator` for the config with
+``kernel_compile="wait"``, i.e. through the simulator's own compile path (whatever the
+kernel's signature is today), which compiles the kernel and stores it in the cache, then
+exits 0. It runs in a session of its own at a lower priority and is not tied to its parent:
+a terminal's Ctrl-C does not reach it, and a short run that ends first leaves it to finish,
+so that the next start finds the cache warm. One compile at a time per cache directory (a
+lock file); a second child waits for the first and then only loads.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+#: The directory of the package's Numba modules (this module's own).
+MODEL_DIR = os.path.dirname(os.path.abspath(__file__))
+#: The lock file a compile holds in the cache directory.
+LOCK_NAME = "riser_ros_kernel.lock"
+
+_digest: bytes | None = None
+_directory: str | None = None
+
+
+def kernel_sources() -> list[str]:
+    """The modules of riser_ros/model that hold Numba code (they import numba; this one
+    only places their cache), sorted."""
+    out = []
+    for name in sorted(os.listdir(MODEL_DIR)):
+        if name.endswith(".py") and name != os.path.basename(__file__):
+            path = os.path.join(MODEL_DIR, name)
+            with open(path, "rb") as fh:
+                if b"from numba import" in fh.read():
+                    out.append(path)
+    return out
+
+
+def sources_digest() -> bytes:
+    """SHA-256 of the names and contents of :func:`kernel_sources` (computed once)."""
+    global _digest
+    if _digest is None:
+        h = hashlib.sha256()
+        for path in kernel_sources():
+            with open(path, "rb") as fh:
+                h.update(os.path.basename(path).encode() + b"\0" + fh.read() + b"\0")
+        _digest = h.digest()
+    return _digest
+
+
+def _writable(path: str) -> bool:
+    try:
+        os.makedirs(path, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+        return True
+    except OSError:
+        return False
+
+
+def cache_directory() -> str:
+    """The directory that holds the kernel's cache (see the module docstring; chosen once)."""
+    global _directory
+    if _directory is None:
+        tag = "model_" + hashlib.sha1(MODEL_DIR.encode()).hexdigest()[:16]
+        user = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"),
+                                                                 ".cache")
+        candidates = [os.path.join(os.environ["NUMBA_CACHE_DIR"], "riser_ros", tag)
+                      if os.environ.get("NUMBA_CACHE_DIR") else None,
+                      os.path.join(MODEL_DIR, "__pycache__"),
+                      os.path.join(user, "riser_ros", tag),
+                      os.path.join(tempfile.gettempdir(), f"riser_ros-{os.getuid()}", tag)]
+        _directory = next((c for c in candidates if c and _writable(c)), "")
+    return _directory
+
+
+def _install_locator() -> None:
+    """Put :class:`_KernelLocator` first in Numba's list (once)."""
+    from numba.core import caching
+    impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")
+    base = getattr(caching, "_CacheLocator")
+
+    class _KernelLocator(base):
+        """Numba cache locator of riser_ros/model's kernels (see the module docstring)."""
+
+        def __init__(self, py_func, py_file) -> None:
+            self._lineno = py_func.__code__.co_firstlineno
+
+        def ensure_cache_path(self) -> None:
+            if not cache_directory():
+                raise OSError("no writable cache directory")
+
+        def get_cache_path(self) -> str:
+            return cache_directory()
+
+        def get_source_stamp(self) -> bytes:
+            return sources_digest()
+
+        def get_disambiguator(self) -> str:
+            return str(self._lineno)
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if os.path.dirname(os.path.abspath(py_file)) != MODEL_DIR or not cache_directory():
+                return None   # not ours, or nowhere to write: Numba's own locators
+            return cls(py_func, py_file)
+
+    if not any(getattr(c, "__name__", "") == "_KernelLocator" for c in impl._locator_classes):
+        impl._locator_classes.insert(0, _KernelLocator)
+
+
+class _NotCached(Exception):
+    """Raised into Numba's compile by :func:`call_if_cached` to refuse compiling."""
+
+
+def call_if_cached(dispatcher, args: tuple) -> bool:
+    """Call the Numba ``dispatcher`` with ``args`` if that needs no compile (the signature is
+    loaded or in the cache, which is then loaded); False, and no call, if it would compile."""
+    from numba.core import event
+
+    class Refuse(event.Listener):
+        def on_start(self, ev) -> None:
+            raise _NotCached()
+
+        def on_end(self, ev) -> None:
+            pass
+
+    with event.install_listener("numba:compile", Refuse()):
+        try:
+            dispatcher(*args)
+        except _NotCached:
+            return False
+    return True
+
+
+class BackgroundCompile:
+    """A child process that compiles the kernel for ``config_yaml`` (a parameter file's text)
+    into the cache (see the module docstring). ``finished`` once it has exited;
+    ``succeeded`` if it exited 0 (then the kernel loads from the cache without compiling)."""
+
+    def __init__(self, config_yaml: str) -> None:
+        root = str(Path(MODEL_DIR).parent.parent)
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+            [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]),
+            OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+        self.proc = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                     env=env, start_new_session=True, preexec_fn=_lower)
+        try:   # a few kB: the pipe takes it whole, the write never waits for the child
+            self.proc.stdin.write(config_yaml.encode())
+            self.proc.stdin.close()
+        except OSError:
+            pass
+
+    @property
+    def pid(self) -> int:
+        """The child's process id."""
+        return self.proc.pid
+
+    @property
+    def finished(self) -> bool:
+        """Whether the child has exited (a non-blocking check)."""
+        return self.proc.poll() is not None
+
+    @property
+    def succeeded(self) -> bool:
+        """Whether the child has exited with status 0."""
+        return self.proc.poll() == 0
+
+
+def _lower() -> None:
+    """In the child before exec: a lower priority, so a live run keeps its pace."""
+    try:
+        os.nice(10)
+    except OSError:
+        pass
+
+
+def _main() -> int:
+    """The child: compile (or load) the kernel for the config on stdin, one at a time."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from .config import config_from_yaml
+    text = sys.stdin.read()
+    cfg = config_from_yaml(text, source="<stdin>").replace(**{"solver.kernel": "compiled"})
+    lock = os.path.join(cache_directory() or tempfile.gettempdir(), LOCK_NAME)
+    with open(lock, "a+") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"{os.getpid()}\n")
+        fh.flush()
+        from .simulator import Simulator
+        sim = Simulator(cfg, kernel_compile="wait")
+        return 0 if sim.kernel == "compiled" else 1
+
+
+_install_locator()
+
+if __name__ == "__main__":
+    sys.exit(_main())
