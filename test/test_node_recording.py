@@ -190,29 +190,71 @@ def test_sigkill_leaves_a_recording_analyze_recovers(tmp_path):
     assert rec["messages_recovered"] == expected
 
 
+#: Samples a SIGKILL may cost the node's recording (docs/interfaces.md): those of the last
+#: NODE_MAX_UNSENT = 1 s at the default 50 Hz, and the one call the sender has in hand.
+SIGKILL_LOSS = 50 + 1
+
+
+def busy_loops(n: int) -> list[subprocess.Popen]:
+    """``n`` processes spinning on a core each: the load under which the suite once lost a
+    killed node's whole recording (its recording process had not read its input yet)."""
+    return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
+
+
+def recorder_child(pid: int) -> int:
+    """The process id of the recording process that node ``pid`` started."""
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        for child in (task / "children").read_text().split():
+            cmd = Path(f"/proc/{child}/cmdline").read_bytes().split(b"\0")
+            if b"riser_ros.recording.recorder_process" in cmd:
+                return int(child)
+    raise AssertionError(f"node {pid} has no recording process")
+
+
+#: How long the recording process is held behind (stopped) before the node is killed [s]:
+#: the lag of a loaded machine, made sure of.
+LAG = 1.5
+
+
 def test_sigkill_of_the_node_still_finishes_its_recording(tmp_path):
     """recording.writer: process (the node's default, auto): the recording's own process reads the end of
     its input when the node is killed and finishes the file: complete, metadata.yaml written,
-    every sample a subscriber saw recorded but the last few the node had not yet handed over
-    (its sender writes each call as it comes)."""
-    domain = new_domain()
-    node = NodeProcess(domain, PARAMS, workdir=tmp_path)
-    client = Client(domain)
-    disp = client.subscribe(Float64MultiArray, "displacements")
+    every sample a subscriber saw recorded but at most the last second's (what the node had
+    not yet written into the recording process's input), with two busy loops taking both
+    cores and the recording process held back for LAG s just before the kill (as a loaded
+    machine does). It failed before: the recording process stopped reading its input as
+    soon as a status report to the dead node failed, and finished the file without the
+    samples still in the pipe (under load: all of them)."""
+    load = busy_loops(2)
+    child = None
     try:
-        assert client.spin_until(lambda: len(disp) >= 100, STARTUP_TIMEOUT)
-        received = [np.asarray(m.data).tobytes() for _, m in disp.items]
+        domain = new_domain()
+        node = NodeProcess(domain, PARAMS, workdir=tmp_path)
+        client = Client(domain)
+        disp = client.subscribe(Float64MultiArray, "displacements")
+        try:
+            assert client.spin_until(lambda: len(disp) >= 100, 3 * STARTUP_TIMEOUT), node.log()
+            child = recorder_child(node.proc.pid)
+            os.kill(child, signal.SIGSTOP)
+            client.spin_for(LAG)
+            received = [np.asarray(m.data).tobytes() for _, m in disp.items]
+        finally:
+            client.close()
+            node.stop(signal.SIGKILL)
+            if child is not None:
+                os.kill(child, signal.SIGCONT)
     finally:
-        client.close()
-        node.stop(signal.SIGKILL)
+        for proc in load:
+            proc.kill()
+            proc.wait()
     path = wait_for_file(node.runs)
     deadline = time.monotonic() + 20.0
     while not (path.parent / "metadata.yaml").exists() and time.monotonic() < deadline:
         time.sleep(0.05)
     assert (path.parent / "metadata.yaml").exists()
     msgs = read_all(path)                   # through the summary: the file is complete
-    recorded = {np.asarray(m.data).tobytes() for _, m in msgs["/displacements"]}
-    assert sum(r in recorded for r in received) >= len(received) - 5
+    recorded = {np.asarray(m.data).tobytes() for _, m in msgs.get("/displacements", [])}
+    assert sum(r in recorded for r in received) >= len(received) - SIGKILL_LOSS
     meta = yaml.safe_load((path.parent / "metadata.yaml").read_text())
     assert meta["rosbag2_bagfile_information"]["message_count"] == sum(map(len, msgs.values()))
 

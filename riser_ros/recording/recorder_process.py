@@ -13,7 +13,17 @@ reaches the run, which closes the recording, never the child first. When the run
 ends in any way (``close``, an exception, SIGKILL) the child reads the end of its input and
 finishes the file (summary, indexes, metadata.yaml). A child that fails or dies shows in
 ``status.error``; the caller is never raised into. Calls offered while more than
-``queue_size`` of them wait unsent are dropped and counted (in messages).
+``queue_size`` of them wait unsent, or (``max_unsent``) while the oldest unsent one has waited
+longer than ``max_unsent`` seconds, are dropped and counted (in messages).
+
+What a SIGKILL of the run loses: only the calls not yet written into the child's input pipe.
+The pipe is made as large as the system allows (``/proc/sys/fs/pipe-max-size``, 1 MiB by
+default: 2 s of a 100-element node at 50 Hz), the sender writes each call as soon as the pipe
+has room (never more than one call in hand), and the node gives ``max_unsent`` = 1 s
+(:data:`NODE_MAX_UNSENT`): so a node killed while its recording process lags (a loaded
+machine, the child still importing) loses at most the last second of calls. (Before, a child
+whose status report hit the dead parent's closed pipe stopped reading its input there and
+finished the file without what the pipe still held: under load, every sample.)
 
 ``recording.writer: process`` makes ``riser sim`` and the node record this way; ``thread``
 keeps the writer thread of :class:`~.recorder.Recorder` in the run's process; ``auto`` (the
@@ -25,8 +35,10 @@ recording in a child, 0.66 x with the thread).
 
 from __future__ import annotations
 
+import fcntl
 import os
 import pickle
+import select
 import signal
 import struct
 import subprocess
@@ -54,6 +66,9 @@ _CALLS = frozenset({"write_serialized", "write_elevations", "write_outputs",
 _STATUS_EVERY = 0.05     # child: seconds between two status reports [s]
 _HEADROOM = 1024         # child: room in its writer's queue above queue_size for one call [-]
 _IDLE = 0.05             # parent sender: longest sleep without a call to hand over [s]
+#: What the node gives as ``max_unsent`` [s]: the most of its calls a SIGKILL may lose.
+NODE_MAX_UNSENT = 1.0
+_PIPE_MAX = Path("/proc/sys/fs/pipe-max-size")
 
 
 class RecordingProcessError(RuntimeError):
@@ -93,7 +108,9 @@ class RecorderProcess:
 
     Takes RunRecorder's arguments; ``name`` is chosen (and its directory reserved) here, so
     ``name``, ``path`` and ``directory`` are known at once. queue_size: calls that may wait
-    unsent before further ones are dropped [calls].
+    unsent before further ones are dropped [calls]; max_unsent: the longest the oldest unsent
+    call may wait before further ones are dropped [s] (None: no limit; the node's:
+    :data:`NODE_MAX_UNSENT`).
     """
 
     def __init__(self, config: Config, elevation: np.ndarray, name: str | None = None,
@@ -101,14 +118,16 @@ class RecorderProcess:
                  source: str = SOURCE_OFFLINE, frame_id: str = "riser",
                  chunk_size: int | None = None, queue_size: int = 4096,
                  overwrite: bool = False, sim_epoch_ns: int = SIM_EPOCH_NS,
-                 max_file_size: int | None = None, max_duration: float | None = None) -> None:
+                 max_file_size: int | None = None, max_duration: float | None = None,
+                 max_unsent: float | None = None) -> None:
         directory = Path(directory or config.recording.directory)
         self.name = name or run_name(directory=directory)
         self.namespace = namespace if namespace.endswith("/") else namespace + "/"
         self._dir = directory / self.name
         self._frame_id = frame_id
         self._queue_size = int(queue_size)
-        self._out: deque[bytes] = deque()
+        self._max_unsent = max_unsent
+        self._out: deque[tuple[bytes, float]] = deque()   # (framed call, when offered [s])
         self._wake = threading.Event()   # set by a call: the sender need not poll
         self._closing = False
         self._dropped = 0
@@ -126,6 +145,7 @@ class RecorderProcess:
             OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
         self._proc = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
                                       stdout=subprocess.PIPE, env=env, start_new_session=True)
+        _enlarge_pipe(self._proc.stdin)
         self._put(("open", (config, np.asarray(elevation, float)), dict(
             name=self.name, directory=str(directory), namespace=namespace, source=source,
             frame_id=frame_id, chunk_size=chunk_size, queue_size=queue_size,
@@ -216,10 +236,15 @@ class RecorderProcess:
 
     # ------------------------------------------------------------------ caller side
     def _put(self, item: tuple, messages: int = 0) -> bool:
-        if self._closing or self._error is not None or len(self._out) >= self._queue_size:
+        now = time.monotonic()
+        out = self._out
+        if (self._closing or self._error is not None or len(out) >= self._queue_size
+                or (self._max_unsent is not None and out
+                    and now - out[0][1] > self._max_unsent)):
             self._dropped += messages
             return False
-        self._out.append(pickle.dumps(item, protocol=pickle.HIGHEST_PROTOCOL))
+        data = pickle.dumps(item, protocol=pickle.HIGHEST_PROTOCOL)
+        out.append((_LENGTH.pack(len(data)) + data, now))
         self._offered += 1
         self._wake.set()
         return True
@@ -232,25 +257,37 @@ class RecorderProcess:
 
     # ------------------------------------------------------------------ sender thread
     def _send(self) -> None:
+        """Write the calls into the child's input in order, each as soon as the pipe has room
+        (non-blocking writes: at most one call is in hand here, the rest wait in the queue,
+        where the age limit applies)."""
         main = threading.main_thread()
         stdin = self._proc.stdin
         assert stdin is not None
+        fd = stdin.fileno()
+        os.set_blocking(fd, False)
+        pending = memoryview(b"")
         try:
             while True:
-                frames = []
-                while self._out and len(frames) < 256:
-                    frames.append(self._out.popleft())
-                if frames:
-                    stdin.write(b"".join(_LENGTH.pack(len(f)) + f for f in frames))
-                    stdin.flush()
-                    self._handed += len(frames)
+                if not pending:
+                    if self._out:
+                        pending = memoryview(self._out.popleft()[0])
+                    elif self._closing or not main.is_alive():
+                        break
+                    else:
+                        # woken by the next call; close() (maybe from a signal handler, so it
+                        # takes no lock) and the main thread's end are seen within _IDLE
+                        self._wake.wait(_IDLE)
+                        self._wake.clear()
+                        continue
+                try:
+                    n = os.write(fd, pending)
+                except BlockingIOError:
+                    select.select([], [fd], [], _IDLE)   # the child reads: room again
                     continue
-                if self._closing or not main.is_alive():
-                    break
-                # woken by the next call; close() (maybe from a signal handler, so it takes no
-                # lock) and the main thread's end are seen within _IDLE
-                self._wake.wait(_IDLE)
-                self._wake.clear()
+                pending = pending[n:]
+                if not pending:
+                    self._handed += 1
+            os.set_blocking(fd, True)
             _write_frame(stdin, ("close",))
             stdin.flush()
         except (OSError, ValueError) as exc:     # the child is gone: say so, drop the rest
@@ -283,19 +320,39 @@ class RecorderProcess:
             self._error = f"recording process exited (code {code}) before finishing the file"
 
 
+def _enlarge_pipe(stream: BinaryIO) -> None:
+    """Make the pipe behind ``stream`` as large as the system allows (what it holds survives
+    a SIGKILL of the writer: the reader still reads it)."""
+    try:
+        size = int(_PIPE_MAX.read_text())
+        fcntl.fcntl(stream.fileno(), fcntl.F_SETPIPE_SZ, size)
+    except (OSError, ValueError, AttributeError):
+        pass   # the default pipe (64 KiB) then
+
+
 def open_run_recorder(config: Config, elevation: np.ndarray, auto: str = "process",
-                      **kwargs) -> RunRecorder | RecorderProcess:
-    """The run recorder ``recording.writer`` asks for: a :class:`RecorderProcess` (process)
-    or a :class:`~.run_recorder.RunRecorder` (thread); ``auto`` is what "auto" means for the
-    caller. Same arguments, same API."""
+                      max_unsent: float | None = None, **kwargs) -> RunRecorder | RecorderProcess:
+    """The run recorder ``recording.writer`` asks for: a :class:`RecorderProcess` (process,
+    with ``max_unsent``) or a :class:`~.run_recorder.RunRecorder` (thread); ``auto`` is what
+    "auto" means for the caller. Same arguments, same API."""
     writer = config.recording.writer
     writer = auto if writer == "auto" else writer
-    cls = RecorderProcess if writer == "process" else RunRecorder
-    return cls(config, elevation, **kwargs)
+    if writer == "process":
+        return RecorderProcess(config, elevation, max_unsent=max_unsent, **kwargs)
+    return RunRecorder(config, elevation, **kwargs)
 
 
 # ---------------------------------------------------------------------- the child
 def _report(out: BinaryIO, rec: RunRecorder | None, final: bool, error: str | None) -> None:
+    """Status to the run (which may be gone: a report it cannot read changes nothing)."""
+    try:
+        _send_report(out, rec, final, error)
+    except (OSError, ValueError):
+        pass   # the run's end of the pipe is closed (it died): go on reading its input
+
+
+def _send_report(out: BinaryIO, rec: RunRecorder | None, final: bool,
+                 error: str | None) -> None:
     if rec is None:
         status = RecorderStatus(None, False, 0, 0, 0, 0, error)
         files: list[str] = []

@@ -39,7 +39,7 @@ from ..model.input_guard import RejectionCounter, guarded
 from ..model.pacing import Pacer
 from ..model.plausibility import implausibility
 from ..recording.output_messages import OutputEncoder
-from ..recording.recorder_process import RecorderProcess, open_run_recorder
+from ..recording.recorder_process import NODE_MAX_UNSENT, RecorderProcess, open_run_recorder
 from ..recording.run_recorder import SOURCE_NODE, RunRecorder, run_name
 from . import diagnostics as diag
 from . import messages as m
@@ -394,7 +394,8 @@ class RiserNode(Node):
         self._recorder = open_run_recorder(self._cfg, self._z, auto="process",
                                            name=run_name("riser_node", directory),
                                            namespace=ns if ns.endswith("/") else ns + "/",
-                                           source=SOURCE_NODE, frame_id=self._params.frame_id)
+                                           source=SOURCE_NODE, frame_id=self._params.frame_id,
+                                           max_unsent=NODE_MAX_UNSENT)
         self._recording_error = None
         if hasattr(self, "_msg_elev"):  # restarted by ~/record: the latched sample again
             self._record(lambda rec, now: rec.write_elevations(now))
