@@ -20,7 +20,7 @@ recording it has begun, and ignores further signals while it does.
 from __future__ import annotations
 
 if __name__ == "__main__":  # run as a program: Ctrl-C during the imports ends it quietly
-    from .ros import startup  # noqa: F401
+    from .ros import startup
 
 import argparse
 import json
@@ -142,8 +142,13 @@ def cmd_sim(args: argparse.Namespace) -> int:
     if args.scenario:
         events += scenario_events(args.scenario, args.duration)
     progress = _sim_progress(args.duration, enabled=not args.quiet)
-    rec = _sim_recording(cfg, args)
+    rec = None
+    # the recording is begun whole or not at all: a signal waits until it is (milliseconds),
+    # then the finally below finishes it
+    unblocked = signal.pthread_sigmask(signal.SIG_BLOCK, (signal.SIGINT, signal.SIGTERM))
     try:
+        rec = _sim_recording(cfg, args)
+        signal.pthread_sigmask(signal.SIG_SETMASK, unblocked)
         result: RunResult = run_simulation(
             cfg, args.duration, events, sample_rate=args.sample_rate, progress=progress,
             on_sample=None if rec is None else rec.on_sample,
@@ -151,6 +156,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
             live_fatigue=False,    # the recording counts fatigue live on the samples it takes
             kernel_compile="background")   # a cold Numba cache: start on numpy at once
     finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, unblocked)
         status = rec.close() if rec is not None else None
     summary = summarise(cfg, result)
     summary["recording"] = None if rec is None else str(
@@ -427,6 +433,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 signal.signal(sig, _interrupt)
     try:
         return _run(build_parser().parse_args(argv))
+    except KeyboardInterrupt as exc:   # before the command began: nothing to finish
+        return 128 + getattr(exc, "signum", signal.SIGINT)
     finally:
         for sig, handler in saved.items():   # (main() called in-process, e.g. by a test)
             signal.signal(sig, handler)
@@ -444,4 +452,4 @@ def _run(args: argparse.Namespace) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    startup.exit_now(main())   # (Python's finalization skipped: nothing left for it)

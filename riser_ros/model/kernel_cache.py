@@ -21,8 +21,9 @@ its stdin: that child builds a :class:`~.simulator.Simulator` for the config wit
 kernel's signature is today), which compiles the kernel and stores it in the cache, then
 exits 0. It runs in a session of its own at a lower priority and is not tied to its parent:
 a terminal's Ctrl-C does not reach it, and a short run that ends first leaves it to finish,
-so that the next start finds the cache warm. One compile at a time per cache directory (a
-lock file); a second child waits for the first and then only loads.
+so that the next start finds the cache warm. One compile at a time per cache directory: the
+child holds a lock file there (with its pid); a start that finds it held starts no child
+and waits for that compile instead.
 """
 
 from __future__ import annotations
@@ -155,17 +156,31 @@ def call_if_cached(dispatcher, args: tuple) -> bool:
 
 class BackgroundCompile:
     """A child process that compiles the kernel for ``config_yaml`` (a parameter file's text)
-    into the cache (see the module docstring). ``finished`` once it has exited;
-    ``succeeded`` if it exited 0 (then the kernel loads from the cache without compiling)."""
+    into the cache (see the module docstring), or, while another process's compile holds the
+    lock, a wait for that one (no second child). ``finished`` once it is over; ``succeeded``
+    if it ended well (then the kernel loads from the cache without compiling)."""
 
     def __init__(self, config_yaml: str) -> None:
-        root = str(Path(MODEL_DIR).parent.parent)
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-            [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]),
-            OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-        self.proc = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
-                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                     env=env, start_new_session=True, preexec_fn=_lower)
+        self._lock = os.path.join(cache_directory() or tempfile.gettempdir(), LOCK_NAME)
+        self.proc: subprocess.Popen | None = None
+        fd = os.open(self._lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:   # taken here and inherited: the child holds it until it exits
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return   # another process compiles: wait for that one
+            root = str(Path(MODEL_DIR).parent.parent)
+            env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+                [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]),
+                OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+            self.proc = subprocess.Popen([sys.executable, "-m", __name__],
+                                         stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                         stderr=subprocess.DEVNULL, env=env, pass_fds=(fd,),
+                                         start_new_session=True, preexec_fn=_lower)
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{self.proc.pid}\n".encode())
+        finally:
+            os.close(fd)
         try:   # a few kB: the pipe takes it whole, the write never waits for the child
             self.proc.stdin.write(config_yaml.encode())
             self.proc.stdin.close()
@@ -173,19 +188,34 @@ class BackgroundCompile:
             pass
 
     @property
-    def pid(self) -> int:
-        """The child's process id."""
-        return self.proc.pid
+    def pid(self) -> int | None:
+        """The child's process id (None: another process's compile is awaited)."""
+        return None if self.proc is None else self.proc.pid
 
     @property
     def finished(self) -> bool:
-        """Whether the child has exited (a non-blocking check)."""
+        """Whether the compile is over (a non-blocking check)."""
+        if self.proc is None:
+            return not compile_running(self._lock)
         return self.proc.poll() is not None
 
     @property
     def succeeded(self) -> bool:
-        """Whether the child has exited with status 0."""
-        return self.proc.poll() == 0
+        """Whether the compile ended well (our child with status 0, or another's: try)."""
+        return self.proc is None or self.proc.poll() == 0
+
+
+def compile_running(lock: str) -> bool:
+    """Whether a compile holds the lock file ``lock`` (checked without waiting)."""
+    try:
+        with open(lock, "a") as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fh, fcntl.LOCK_UN)
+            return False
+    except BlockingIOError:
+        return True
+    except OSError:
+        return False
 
 
 def _lower() -> None:
@@ -197,25 +227,17 @@ def _lower() -> None:
 
 
 def _main() -> int:
-    """The child: compile (or load) the kernel for the config on stdin, one at a time."""
+    """The child (it holds the lock its parent took): compile the kernel for the config on
+    stdin, through the simulator's own compile path."""
     import signal
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from .config import config_from_yaml
-    text = sys.stdin.read()
-    cfg = config_from_yaml(text, source="<stdin>").replace(**{"solver.kernel": "compiled"})
-    lock = os.path.join(cache_directory() or tempfile.gettempdir(), LOCK_NAME)
-    with open(lock, "a+") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        fh.seek(0)
-        fh.truncate()
-        fh.write(f"{os.getpid()}\n")
-        fh.flush()
-        from .simulator import Simulator
-        sim = Simulator(cfg, kernel_compile="wait")
-        return 0 if sim.kernel == "compiled" else 1
+    from .simulator import Simulator
+    cfg = config_from_yaml(sys.stdin.read(), source="<stdin>")
+    sim = Simulator(cfg.replace(**{"solver.kernel": "compiled"}), kernel_compile="wait")
+    return 0 if sim.kernel == "compiled" else 1
 
-
-_install_locator()
 
 if __name__ == "__main__":
     sys.exit(_main())
+_install_locator()

@@ -651,10 +651,10 @@ class Simulator:
         """Step with numpy until a child process has compiled the kernel (kernel_compile)."""
         from .config import dump_yaml
         from .kernel_cache import BackgroundCompile
-        self._background = BackgroundCompile(dump_yaml(self.config))
+        self._background = job = BackgroundCompile(dump_yaml(self.config))
+        who = "another process" if job.pid is None else f"process {job.pid}"
         print(f"riser_ros: the step kernel is not compiled yet: stepping with numpy meanwhile; "
-              f"process {self._background.pid} compiles it (once per install, 10 to 45 s)",
-              file=sys.stderr, flush=True)
+              f"{who} compiles it (once per install, 10 to 45 s)", file=sys.stderr, flush=True)
 
     def _switch_kernel(self) -> None:
         """The background compile has ended: load its kernel and step with it from now on."""

@@ -110,7 +110,8 @@ class RecorderProcess:
     ``name``, ``path`` and ``directory`` are known at once. queue_size: calls that may wait
     unsent before further ones are dropped [calls]; max_unsent: the longest the oldest unsent
     call may wait before further ones are dropped [s] (None: no limit; the node's:
-    :data:`NODE_MAX_UNSENT`).
+    :data:`NODE_MAX_UNSENT`); child: a recording process already started with this module's
+    command and pipes (riser_node starts one with the executable), taken if it still runs.
     """
 
     def __init__(self, config: Config, elevation: np.ndarray, name: str | None = None,
@@ -119,7 +120,8 @@ class RecorderProcess:
                  chunk_size: int | None = None, queue_size: int = 4096,
                  overwrite: bool = False, sim_epoch_ns: int = SIM_EPOCH_NS,
                  max_file_size: int | None = None, max_duration: float | None = None,
-                 max_unsent: float | None = None) -> None:
+                 max_unsent: float | None = None,
+                 child: subprocess.Popen | None = None) -> None:
         directory = Path(directory or config.recording.directory)
         self.name = name or run_name(directory=directory)
         self.namespace = namespace if namespace.endswith("/") else namespace + "/"
@@ -143,8 +145,12 @@ class RecorderProcess:
             [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]),
             # one BLAS thread: idle OpenBLAS threads spin and would take the run's core
             OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-        self._proc = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
-                                      stdout=subprocess.PIPE, env=env, start_new_session=True)
+        if child is not None and child.poll() is None:
+            self._proc = child    # started before (its imports done meanwhile): the same child
+        else:
+            self._proc = subprocess.Popen([sys.executable, "-m", __name__],
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                          env=env, start_new_session=True)
         _enlarge_pipe(self._proc.stdin)
         self._put(("open", (config, np.asarray(elevation, float)), dict(
             name=self.name, directory=str(directory), namespace=namespace, source=source,
@@ -220,12 +226,8 @@ class RecorderProcess:
         self._closing = True
         if threading.current_thread() is not self._sender:
             self._sender.join(timeout)
-            left = None if timeout is None else max(0.0, timeout)
-            self._reader.join(left)
-            try:
-                self._proc.wait(left)
-            except subprocess.TimeoutExpired:
-                pass
+            # the child's final report says the file is finished: no need to wait for its exit
+            self._reader.join(None if timeout is None else max(0.0, timeout))
         return self.status
 
     def __enter__(self) -> RecorderProcess:
@@ -315,8 +317,10 @@ class RecorderProcess:
                 break
             self._status, files, final = frame
             self._files = files
+            if final:
+                return    # the file is finished (the child exits on its own)
         code = self._proc.wait()
-        if not final and self._error is None:
+        if self._error is None:
             self._error = f"recording process exited (code {code}) before finishing the file"
 
 
@@ -331,14 +335,15 @@ def _enlarge_pipe(stream: BinaryIO) -> None:
 
 
 def open_run_recorder(config: Config, elevation: np.ndarray, auto: str = "process",
-                      max_unsent: float | None = None, **kwargs) -> RunRecorder | RecorderProcess:
+                      max_unsent: float | None = None, child: subprocess.Popen | None = None,
+                      **kwargs) -> RunRecorder | RecorderProcess:
     """The run recorder ``recording.writer`` asks for: a :class:`RecorderProcess` (process,
-    with ``max_unsent``) or a :class:`~.run_recorder.RunRecorder` (thread); ``auto`` is what
-    "auto" means for the caller. Same arguments, same API."""
+    with ``max_unsent`` and ``child``) or a :class:`~.run_recorder.RunRecorder` (thread);
+    ``auto`` is what "auto" means for the caller. Same arguments, same API."""
     writer = config.recording.writer
     writer = auto if writer == "auto" else writer
     if writer == "process":
-        return RecorderProcess(config, elevation, max_unsent=max_unsent, **kwargs)
+        return RecorderProcess(config, elevation, max_unsent=max_unsent, child=child, **kwargs)
     return RunRecorder(config, elevation, **kwargs)
 
 
@@ -406,6 +411,7 @@ def main() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     _serve(sys.stdin.buffer, sys.stdout.buffer)
+    os._exit(0)   # the file is finished and reported: Python's finalization would only delay
 
 
 if __name__ == "__main__":

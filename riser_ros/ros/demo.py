@@ -168,4 +168,4 @@ def main(argv: list[str] | None = None) -> int:
     return 1 if failed else 0
 
 if __name__ == "__main__":
-    sys.exit(main())
+    startup.exit_now(main())   # (Python's finalization skipped: nothing left for it)

@@ -15,7 +15,8 @@ input stays. Runtime parameter changes are validated before and applied after th
 from __future__ import annotations
 
 if __name__ == "__main__":  # run as a program: Ctrl-C during the imports ends it quietly
-    from . import startup  # noqa: F401
+    from . import startup
+    startup.prestart_recorder()   # its imports beside ours
 
 import sys
 import time
@@ -110,12 +111,17 @@ class RiserNode(Node):
         self._restart_tick_timer()
         self._restart_diag_timer()
         self._params.watch()
+        self._msg_elev = m.fill(m.multiarray(n), self._z)
+        self._begun = False
+
+    def begin(self) -> None:
+        """Once built: start the configured recording and publish the (latched) elevations."""
         if self._cfg.recording.enabled:
             ok, text = self._start_recording()
             self.get_logger().info(text) if ok else self.get_logger().error(text)
-        self._msg_elev = m.fill(m.multiarray(n), self._z)
         self._emit(self._pub_elev, self._msg_elev)
         self._record(lambda rec, now: rec.write_elevations(now))
+        self._begun = True
 
     # -- state accessed by the parameter bridge -----------------------------------------------
     @property
@@ -391,13 +397,15 @@ class RiserNode(Node):
             return False, f"already recording to {self._recorder.path}"
         ns = self.get_namespace()
         directory = self._cfg.recording.directory
-        self._recorder = open_run_recorder(self._cfg, self._z, auto="process",
+        started = sys.modules.get("riser_ros.ros.startup")   # the executable's, if it ran
+        child = started.take_recorder_child() if started is not None else None
+        self._recorder = open_run_recorder(self._cfg, self._z, auto="process", child=child,
                                            name=run_name("riser_node", directory),
                                            namespace=ns if ns.endswith("/") else ns + "/",
                                            source=SOURCE_NODE, frame_id=self._params.frame_id,
                                            max_unsent=NODE_MAX_UNSENT)
         self._recording_error = None
-        if hasattr(self, "_msg_elev"):  # restarted by ~/record: the latched sample again
+        if self._begun:  # restarted by ~/record: the latched sample again
             self._record(lambda rec, now: rec.write_elevations(now))
         return True, f"recording to {self._recorder.path}"
 
@@ -431,16 +439,21 @@ def main(args=None) -> int:
     ran, 1 on a bad configuration (:mod:`.shutdown`)."""
     stop = shutdown.init(args)
     try:
-        node = RiserNode()
+        with stop.building():    # a signal here abandons the build (nothing begun yet)
+            node = RiserNode()
+    except shutdown.StartAborted:
+        shutdown.finish(None)
+        return stop.exit_status
     except (ValueError, TypeError, ParameterException) as exc:
         print(f"riser_node: {exc}", file=sys.stderr)
         shutdown.finish(None)
         return 1
     try:
+        node.begin()
         return shutdown.spin(node, stop, make_executor(node))
     finally:
         shutdown.finish(node)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    startup.exit_now(main())   # (Python's finalization skipped: nothing left for it)

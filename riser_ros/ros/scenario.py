@@ -14,7 +14,7 @@ Parameters: ``scenario_file`` (default: the installed share/riser_ros/config/sce
 from __future__ import annotations
 
 if __name__ == "__main__":  # run as a program: Ctrl-C during the imports ends it quietly
-    from . import startup  # noqa: F401
+    from . import startup
 
 import sys
 from pathlib import Path
@@ -104,4 +104,4 @@ def main(args=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    startup.exit_now(main())   # (Python's finalization skipped: nothing left for it)

@@ -5,9 +5,12 @@ a signal arrives ...                   what happens                             
 =====================================  =======================================  ============
 while Python imports                   :mod:`.startup` ends the process at      128 + signal
                                        once, no traceback (nothing was done)    (130, 143)
-while ``main()`` builds the node       remembered (:class:`StopRequest`); once  128 + signal
-                                       the node is built it is shut down as
-                                       below, never left half-built
+while ``main()`` builds the node       the build is abandoned at once           128 + signal
+                                       (:class:`StartAborted`; nothing was
+                                       recorded: the recording begins once the
+                                       node is built)
+between the build and the spin         remembered (:class:`StopRequest`); the   128 + signal
+                                       node is shut down as below at once
 while the node spins                   rclpy's handlers end the spin; the node  0
                                        is shut down
 once shutdown has begun (a second      ignored: nothing cuts finishing the      unchanged
@@ -22,6 +25,8 @@ ran (``ros2 run`` and launch report the child's status), 1 a bad configuration.
 from __future__ import annotations
 
 import signal
+import sys
+from contextlib import contextmanager
 
 import rclpy
 from rclpy.executors import Executor, ExternalShutdownException
@@ -38,19 +43,53 @@ def _ignore(signum: int, frame) -> None:
     and then dispatched to SIG_IGN prints "Signal 2 ignored due to race condition"."""
 
 
+class StartAborted(Exception):
+    """A signal came while the executable was being built (:meth:`StopRequest.building`)."""
+
+
 class StopRequest:
     """The first SIGINT or SIGTERM from :func:`init` on. Its handler stays the Python-level
-    one under rclpy's (which chain to it): it never raises, so a signal never cuts a callback
-    in half; rclpy's handler shuts the context down and the spin ends between callbacks."""
+    one under rclpy's (which chain to it): it never raises once the node is built, so a signal
+    never cuts a callback in half; rclpy's handler shuts the context down and the spin ends
+    between callbacks. While the node is being built (:meth:`building`) it raises
+    :class:`StartAborted`, so that a long build (the step kernel loading, a loaded machine)
+    never holds the signal."""
 
     def __init__(self) -> None:
         self.signum: int | None = None
+        self._building = False
         for sig in STOP_SIGNALS:
             signal.signal(sig, self._on_signal)
 
     def _on_signal(self, signum: int, frame) -> None:
         if self.signum is None:
             self.signum = signum
+        if self._building:
+            raise StartAborted(signal.Signals(signum).name)
+
+    @contextmanager
+    def building(self):
+        """The with-block builds the node (and begins nothing that must be finished): a
+        signal in it (or before it) abandons it with :class:`StartAborted`. (A signal handled
+        where Python swallows exceptions, e.g. in logging's fork hooks while a child process
+        is started, is not lost: the block's end raises it, and it is not printed.)"""
+        if self.signum is not None:
+            raise StartAborted(signal.Signals(self.signum).name)
+        hook = sys.unraisablehook
+
+        def quiet(unraisable) -> None:
+            if not isinstance(unraisable.exc_value, StartAborted):
+                hook(unraisable)
+
+        sys.unraisablehook = quiet
+        self._building = True
+        try:
+            yield
+        finally:
+            self._building = False
+            sys.unraisablehook = hook
+        if self.signum is not None:
+            raise StartAborted(signal.Signals(self.signum).name)
 
     @property
     def exit_status(self) -> int:

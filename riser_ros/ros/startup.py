@@ -17,6 +17,8 @@ from __future__ import annotations
 import faulthandler
 import os
 import signal
+import sys
+from typing import NoReturn
 
 
 #: Exit status of a process stopped while it starts up; None: 128 + the signal's number.
@@ -37,19 +39,66 @@ faulthandler.register(signal.SIGUSR1, all_threads=True)
 signal.pthread_sigmask(signal.SIG_UNBLOCK, (signal.SIGINT, signal.SIGTERM))
 
 
+#: riser_node's recording process, started with the executable (:func:`prestart_recorder`).
+recorder_child = None
+
+
+def prestart_recorder() -> None:
+    """Start riser_node's recording process (``python -m
+    riser_ros.recording.recorder_process``, as :class:`RecorderProcess` would) now, so that
+    its imports (0.5 s, several on a loaded machine) run beside the node's own instead of
+    after them: the node's first recording adopts it (:func:`take_recorder_child`), and a
+    node stopped just after it started need not wait for them to finish its file. Unused (no
+    recording), it ends at the node's exit, at the end of its input."""
+    global recorder_child
+    import subprocess
+    import sys
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]),
+        OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    try:
+        recorder_child = subprocess.Popen(
+            [sys.executable, "-m", "riser_ros.recording.recorder_process"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, start_new_session=True)
+    except OSError:
+        recorder_child = None
+
+
+def take_recorder_child():
+    """The pre-started recording process, once (None if there is none or it was taken)."""
+    global recorder_child
+    child, recorder_child = recorder_child, None
+    return child
+
+
+def exit_now(status: int) -> NoReturn:
+    """End the executable with ``status`` at once: stdout and stderr flushed, Python's own
+    finalization skipped. That takes 0.5 to 1 s with rclpy, Numba and SciPy loaded (module
+    teardown, garbage collection), and there is nothing left for it to do: ``main()`` has
+    finished the recording and shut rclpy down."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(status)
+
+
 def riser_node() -> int:
     """Console script ``riser_node``."""
+    prestart_recorder()
     from .node import main
-    return main()
+    exit_now(main())
 
 
 def riser_scenario() -> int:
     """Console script ``riser_scenario``."""
     from .scenario import main
-    return main()
+    exit_now(main())
 
 
 def riser() -> int:
     """Console script ``riser`` (its ``main()`` takes the signals over: :mod:`riser_ros.cli`)."""
     from ..cli import main
-    return main()
+    exit_now(main())
