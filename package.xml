@@ -26,6 +26,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
   <!-- mcap (and mcap-ros2-support, an optional decoder) come from PyPI; on a distro whose rosdep
        lacks python3-mcap, `pip install mcap mcap-ros2-support` provides them -->
   <exec_depend>python3-mcap</exec_depend>

@@ -20,7 +20,7 @@ setup(
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools", "numpy", "scipy", "PyYAML", "mcap", "mcap-ros2-support",
-                      "zstandard", "matplotlib", "rainflow",
+                      "zstandard", "lz4", "matplotlib", "rainflow",
                       # the compiled step kernel (solver.kernel: compiled)
                       "numba",
                       # riser sweep: the Dask engine, and Parquet for its results table

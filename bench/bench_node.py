@@ -13,8 +13,9 @@ small y component is published, and the first displacements message with v != 0 
 Phase 2 runs at realtime_factor 0 for ``--fast-duration`` seconds and reports how many times
 faster than real time the node runs with publishing on. Phase 3 measures the node's CPU share
 (its recording process included) with recording on and off, with the recording in its own
-process and in a writer thread, with the events executor and the single-threaded one (recording
-off), and with live fatigue on and off (the default config, and with VIV at 0.6 m/s), in
+process and in a writer thread, with the events executor (the default) and the
+single-threaded one (recording on: the CPU target's row, printed last as a table row), and
+with live fatigue on and off (the default config, and with VIV at 0.6 m/s), in
 ``--rounds`` interleaved pairs of ``--record-duration`` seconds each.
 """
 
@@ -285,8 +286,8 @@ def main(argv=None) -> int:
     d, k = args.record_duration, args.rounds
     rec = cpu_on_off(args.config, d, "recording.enabled", k)
     writer = cpu_on_off(args.config, d, "recording.writer", k, values=("process", "thread"))
-    executor = cpu_on_off(args.config, d, "node.executor", k, {"recording.enabled": "false"},
-                          values=("events", "single_threaded"))
+    executor = cpu_on_off(args.config, d, "node.executor", k,
+                          values=("events", "single_threaded"))   # the default: recording on
     fat = cpu_on_off(args.config, d, "fatigue.enabled", k)
     fat_viv = cpu_on_off(args.config, d, "fatigue.enabled", k,
                          {"viv.enabled": "true", "current.speed": "0.6"})
@@ -315,11 +316,16 @@ def main(argv=None) -> int:
     print(f"switches at 50 Hz, real time ({d:.0f} s each, median of {k} interleaved pairs)")
     for label, r in (("recording on / off", rec),
                      ("recording process / thread", writer),
-                     ("executor events / single (no rec.)", executor),
+                     ("executor events / single", executor),
                      ("live fatigue on / off", fat),
                      ("fatigue on / off, VIV 0.6 m/s", fat_viv)):
         print(f"  node CPU, {label:<30} {r['on']:.1f} % / {r['off']:.1f} % of one core "
               f"(x {r['on'] / r['off']:.3f})")
+    print("\n| figure | reference, same run | measured | target |")
+    print("| --- | --- | --- | --- |")
+    print(f"| node at 50 Hz, default config, recording on, CPU of node + recorder | "
+          f"{executor['off']:.1f} % (node.executor: single_threaded) | {executor['on']:.1f} % "
+          f"(x {executor['on'] / executor['off']:.2f}) | <= 8 % of one core |")
     return 0
 
 

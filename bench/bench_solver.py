@@ -10,9 +10,10 @@ second of the public ``Simulator.step`` with ``solver.kernel: compiled`` and ``n
 VIV on at dt = 0.5 ms; a plain reference timed in the same run (one plane, HHT-alpha with a
 banded LU factored once, explicit drag: what a careful numpy user writes) and the model's ratio
 to it; the split of one compiled step (its pieces timed alone in compiled loops); the cost of a
-varying top tension; ``riser sim`` with its recording against ``--no-record``
-(the recording in its own process, and in a writer thread); the time from process start to the first step, first start after install
-(an empty Numba cache) and later starts; the peak memory. The machine is shared: read the
+varying top tension; ``riser sim`` 60 s with VIV and its recording against ``--no-record``
+(zstd, lz4 and no chunk compression with the disk they take per simulated minute, the
+recording in its own process, live fatigue off); the peak memory; last, the issue's rows as
+a table ready to paste (start-up: bench/bench_startup.py). The machine is shared: read the
 ratios, timed in the same run, before the absolute figures.
 """
 
@@ -20,10 +21,8 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import resource
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -200,13 +199,18 @@ def tension_variation_ratio(steps: int, repeats: int) -> tuple[float, float, flo
     return ratios[0], 1e6 * statistics.median(times[0]), ratios[1]
 
 
-def sim_recording(duration: float, repeats: int, writer: str) -> tuple[float, float, float]:
-    """``riser sim`` with its recording against ``--no-record`` (Delta Flume riser, defaults,
-    ``duration`` [s] simulated), timed in alternation from the run's start to the recording
-    closed (complete on disk): (median s recorded, median s not, median ratio not/recorded)."""
+#: riser sim with VIV (the recording target's case): the Delta Flume riser, dt = 0.5 ms.
+VIV = ["viv.enabled=true", "solver.dt=0.0005"]
+
+
+def sim_recording(duration: float, repeats: int, overrides) -> tuple[float, float, float, int]:
+    """``riser sim`` with its recording against ``--no-record`` (Delta Flume riser with
+    ``overrides``, ``duration`` [s] simulated), timed in alternation from the run's start to
+    the recording closed (complete on disk): (median s recorded, median s not, median ratio
+    not/recorded, bytes written)."""
     from riser_ros.model.run import run_simulation
     from riser_ros.recording.sim_recording import SimRecording
-    cfg = load_config(ROOT / "config" / "riser.yaml", [f"recording.writer={writer}"])
+    cfg = load_config(ROOT / "config" / "riser.yaml", list(overrides))
     z = Simulator(cfg).riser.z
     rec_s, plain_s = [], []
     with tempfile.TemporaryDirectory() as tmp:
@@ -225,26 +229,7 @@ def sim_recording(duration: float, repeats: int, writer: str) -> tuple[float, fl
             if status.error or status.dropped:
                 raise SystemExit(f"recording failed: {status}")
     return (statistics.median(rec_s), statistics.median(plain_s),
-            statistics.median(p / r for p, r in zip(plain_s, rec_s)))
-
-
-START = ("import time, sys; t0 = time.perf_counter(); sys.path.insert(0, {root!r}); "
-         "from riser_ros.model import Simulator, load_config; "
-         "s = Simulator(load_config({cfg!r})); s.step(1); "
-         "print(time.perf_counter() - t0, s.compile_seconds)")
-
-
-def start_times(cache_dir: str) -> tuple[float, float, float, float]:
-    """(first start [s], its kernel share [s], later start [s], its kernel share [s]): a fresh
-    process from import to the first step done, with an empty Numba cache, then again."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
-    code = START.format(root=str(ROOT), cfg=str(ROOT / "config" / "riser.yaml"))
-    out = []
-    for _ in range(2):
-        res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
-                             text=True, check=True)
-        out.extend(float(v) for v in res.stdout.split())
-    return out[0], out[1], out[2], out[3]
+            statistics.median(p / r for p, r in zip(plain_s, rec_s)), status.bytes_written)
 
 
 def main() -> None:
@@ -258,7 +243,7 @@ def main() -> None:
     sizes = (100, 800) if args.quick else SIZES
     print(f"riser_ros solver benchmark: dt = 1 ms, both planes + axial + drag, no VIV; median "
           f"of {rp} x {st} steps; compiled and numpy kernels timed in alternation")
-    rates = {}
+    rates, numpy_rates = {}, {}
     for config, label in (("riser.yaml", "Delta Flume riser"),
                           ("deepwater_ttr.yaml", "field riser (1500 m)")):
         print(f"\n{label}:")
@@ -268,6 +253,7 @@ def main() -> None:
             c, n, ratio = ab(config, [f"solver.n_elements={n_el}", "solver.dt=0.001"],
                              max(st // max(n_el // 100, 1), 500), rp)
             rates[(config, n_el)] = c
+            numpy_rates[(config, n_el)] = n
             print(f"  {n_el:>8}  {c:10.0f}  {1e6 / c:7.1f}  {n:8.0f}  {ratio:14.2f}")
         print(f"  cost of a step at 800 elements / at 100: "
               f"{rates[(config, 100)] / rates[(config, 800)]:.2f}")
@@ -288,21 +274,33 @@ def main() -> None:
         print(f"\nsplit of one compiled step (Delta Flume, {n_el} elements) [us]:")
         for name, us in split(max(st * 100 // n_el, 500), n_el).items():
             print(f"  {name:>30}: {us:6.2f}")
-    for writer in ("process", "thread"):
-        rec, plain, ratio = sim_recording(60.0, rp, writer)
-        print(f"\nriser sim, 60 s simulated, recording (recording.writer = {writer}, live "
-              f"fatigue on, closed) {rec:.3f} s vs --no-record {plain:.3f} s: {ratio:.2f} x "
-              f"the speed (median of {rp} interleaved ratios)")
+    recording = {}
+    print("\nriser sim, 60 s simulated with VIV (dt = 0.5 ms), recording (live fatigue on, "
+          "until closed) vs --no-record, interleaved:")
+    for label, over in (("zstd, writer thread (the defaults)", []),
+                        ("lz4, writer thread", ["recording.compression=lz4"]),
+                        ("none, writer thread", ["recording.compression=none"]),
+                        ("zstd, writer process", ["recording.writer=process"]),
+                        ("zstd, live fatigue off", ["fatigue.enabled=false"])):
+        rec, plain, ratio, size = sim_recording(60.0, rp, VIV + over)
+        recording[label] = ratio
+        print(f"  {label:36s} {rec:6.3f} s vs {plain:6.3f} s: {ratio:.2f} x the speed; "
+              f"{size / 1e6:.1f} MB per simulated minute")
     ratio, plain_us, feedback = tension_variation_ratio(st, max(rp, 9))
     print(f"\nvarying top tension (100 N at 2 s, no refactor), compiled: {ratio:.3f} x the "
           f"cost of a step without ({plain_us:.1f} us); with the axial feedback {feedback:.3f} x")
-    with tempfile.TemporaryDirectory() as cache:
-        first, first_k, later, later_k = start_times(cache)
-    print(f"\nstart to the first step (fresh process, import included): first start after "
-          f"install {first:.2f} s (kernel compile {first_k:.2f} s); later starts {later:.2f} s "
-          f"(kernel from the cache {later_k:.2f} s)")
+    print("\n(start-up times: bench/bench_startup.py)")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(f"\npeak memory (max RSS of this process): {peak:.1f} MiB")
+    print("\n| figure | reference, same run | measured | target |")
+    print("| --- | --- | --- | --- |")
+    print(f"| riser sim 60 s with VIV, recording until closed, vs --no-record | --no-record | "
+          f"{recording['zstd, writer thread (the defaults)']:.2f} x (live fatigue off: "
+          f"{recording['zstd, live fatigue off']:.2f} x) | >= 0.9 x |")
+    for config, label in (("riser.yaml", "Delta Flume"), ("deepwater_ttr.yaml", "field riser")):
+        c800 = rates[(config, 800)]
+        print(f"| 800 elements, dt 1 ms, steps/s ({label}) | numpy kernel "
+              f"{numpy_rates[(config, 800)]:,.0f} | {c800:,.0f} | >= 20,000 |")
 
 
 if __name__ == "__main__":

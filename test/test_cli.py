@@ -61,7 +61,7 @@ def sim_run(tmp_path_factory):
 SIM_KEYS = {"duration_s", "steps", "wall_s", "realtime_factor", "transient_s", "samples",
             "samples_analysed", "max_displacement_m", "max_rms_a_over_d",
             "dominant_frequency_hz", "dominant_mode", "max_bending_moment_Nm", "max_stress_Pa",
-            "warnings", "recording"}
+            "warnings", "recording", "kernel_switch_s"}
 PER_DIRECTION = ("max_displacement_m", "max_rms_a_over_d", "dominant_frequency_hz",
                  "dominant_mode")
 

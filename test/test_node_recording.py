@@ -358,12 +358,14 @@ def test_realtime_factor_0_node_equals_riser_sim_for_the_same_inputs(fast_run, t
     assert compared >= 0.9 * len(node_disp) and compared > 50
 
 
-def test_the_events_executor_runs_and_stops_the_node(tmp_path):
-    """node.executor: events (rclpy.experimental.EventsExecutor): outputs and /diagnostics
-    flow, the ~/reset service answers, SIGINT ends the spin (exit 0) and the recording is
-    complete with every displacement a subscriber saw."""
+def test_the_single_threaded_executor_runs_and_stops_the_node(tmp_path):
+    """node.executor: single_threaded (rclpy.executors.SingleThreadedExecutor; the default,
+    events, runs every other node test): outputs and /diagnostics flow, the ~/reset service
+    answers, SIGINT ends the spin (exit 0) and the recording is complete with every
+    displacement a subscriber saw."""
     domain = new_domain()
-    node = NodeProcess(domain, {**PARAMS, "node.executor": "events"}, workdir=tmp_path)
+    node = NodeProcess(domain, {**PARAMS, "node.executor": "single_threaded"},
+                       workdir=tmp_path)
     client = Client(domain)
     disp = client.subscribe(Float64MultiArray, "displacements")
     diag = client.subscribe(DiagnosticArray, "/diagnostics")

@@ -267,15 +267,21 @@ class NodeConfig(Section):
                                       runtime=True)
     publish_clock: bool = declare(True, "-", "publish /clock with the simulated time (not "
                                   "with use_sim_time)", runtime=True)
-    executor: str = declare("single_threaded", "-", "rclpy executor that spins riser_node: events "
+    executor: str = declare("events", "-", "rclpy executor that spins riser_node: events "
                             "(rclpy.experimental.EventsExecutor, Jazzy's C++ event queue: "
-                            "about a third less CPU) or single_threaded "
-                            "(rclpy.executors.SingleThreadedExecutor)")
+                            "about half the CPU of the other at 50 Hz) or single_threaded "
+                            "(rclpy.executors.SingleThreadedExecutor, which rebuilds its wait "
+                            "set of every timer, subscription, service and QoS event at each "
+                            "wait)")
 
     def __post_init__(self) -> None:
         super().__post_init__()
         _check(self.executor in ("events", "single_threaded"), "node.executor",
                f"must be one of events, single_threaded, got {self.executor!r}")
+
+
+#: The MCAP chunk compressions a recording may use (recording.compression).
+COMPRESSIONS = ("none", "lz4", "zstd")
 
 
 @dataclass(frozen=True)
@@ -297,11 +303,14 @@ class RecordingConfig(Section):
                           "killed), thread (a writer thread in the run's process) or auto "
                           "(process for riser_node, thread for riser sim, whose solver runs "
                           "faster than a child can write)")
+    compression: str = declare("zstd", "-", "MCAP chunk compression: none, lz4 or zstd")
 
     def __post_init__(self) -> None:
         super().__post_init__()
         _check(self.writer in ("auto", "process", "thread"), "recording.writer",
                f"must be one of auto, process, thread, got {self.writer!r}")
+        _check(self.compression in COMPRESSIONS, "recording.compression",
+               f"must be one of {', '.join(COMPRESSIONS)}, got {self.compression!r}")
 
 
 @dataclass(frozen=True)

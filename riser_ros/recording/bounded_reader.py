@@ -32,6 +32,9 @@ MAX_CHUNK_BYTES = 1 << 30
 #: zstd stores at most 128 KiB per block of at least 4 bytes (an RLE block): no honest frame
 #: decompresses to more than this many times its size [-].
 _ZSTD_MAX_RATIO = (128 * 1024) // 4
+#: LZ4 encodes a run of n bytes in about n / 255 bytes: no honest frame decompresses to more
+#: than this many times its size [-].
+_LZ4_MAX_RATIO = 256
 #: Log and publish times are ROS times, int64 [ns]: a larger uint64 is damage.
 _MAX_TIME_NS = 1 << 63
 _RECORD_HEADER = struct.Struct("<BQ")
@@ -160,6 +163,15 @@ def _decompress(chunk: Chunk) -> bytes:
             data = zstandard.ZstdDecompressor().decompress(compressed, max_output_size=size)
         except zstandard.ZstdError as exc:
             raise DamagedRecordingError(f"damaged zstd chunk: {exc}") from None
+    elif chunk.compression == "lz4":
+        if size > _LZ4_MAX_RATIO * len(compressed):
+            raise DamagedRecordingError(f"chunk declares {size} uncompressed bytes from "
+                                        f"{len(compressed)} lz4 bytes")
+        import lz4.frame   # (mcap's own dependency)
+        try:
+            data = lz4.frame.decompress(bytes(compressed))
+        except RuntimeError as exc:
+            raise DamagedRecordingError(f"damaged lz4 chunk: {exc}") from None
     else:
         raise DamagedRecordingError(f"unsupported chunk compression {chunk.compression!r}")
     if len(data) != size:

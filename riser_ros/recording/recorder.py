@@ -46,6 +46,9 @@ __all__ = ["Recorder", "RecorderStatus", "RUN_METADATA_NAME", "CONFIG_ATTACHMENT
 _LIBRARY = f"riser_ros/{__version__}; {LIBRARY_IDENTIFIER}"
 _MAX_TIME = 1 << 64
 _TRIM_EVERY = 16 << 20     # payload bytes between two heap trims (at least 64 chunks) [bytes]
+#: recording.compression -> the chunk compression of the mcap writer
+_COMPRESSION = {"none": CompressionType.NONE, "lz4": CompressionType.LZ4,
+                "zstd": CompressionType.ZSTD}
 
 
 def _time_ns(value: Any, what: str) -> int:
@@ -90,6 +93,7 @@ class Recorder:
     into ``<name>_0.mcap``, ``<name>_1.mcap``, ... (see :mod:`.file_series`); each file is
     complete on its own (header, the ``riser_ros`` record, config attachment, the metadata
     records so far, every schema and channel, summary) and metadata.yaml lists them all.
+    compression: the chunks' ``none``, ``lz4`` or ``zstd`` (recording.compression).
     I/O problems never raise here: they show in ``error``/``status``.
     """
 
@@ -98,7 +102,8 @@ class Recorder:
                  queue_size: int = 4096, config: Mapping[str, Any] | str | None = None,
                  metadata: Mapping[str, str] | None = None, overwrite: bool = False,
                  ros_distro: str = "jazzy", poll_interval: float = 0.005,
-                 max_file_size: int = 0, max_duration: float = 0.0) -> None:
+                 max_file_size: int = 0, max_duration: float = 0.0,
+                 compression: str = "zstd") -> None:
         if not isinstance(name, str) or not name or name in (".", "..") or "/" in name \
                 or os.sep in name or "\0" in name:
             raise ValueError(f"recording name {name!r} must be a non-empty single path component")
@@ -109,6 +114,10 @@ class Recorder:
         if not (isinstance(poll_interval, (int, float)) and math.isfinite(poll_interval)
                 and 0 < poll_interval <= 1):
             raise ValueError(f"poll_interval must be in (0, 1] s, got {poll_interval!r}")
+        if compression not in _COMPRESSION:
+            raise ValueError(f"compression must be one of {', '.join(_COMPRESSION)}, got "
+                             f"{compression!r}")
+        self._compression = _COMPRESSION[compression]
         self._policy = SplitPolicy(max_file_size, max_duration)
         if stream is not None and self._policy.enabled:
             raise ValueError("max_file_size/max_duration split a recording into files: "
@@ -327,7 +336,7 @@ class Recorder:
         else:
             sink = CountingSink(self._stream, owned=False)
         self._sink = sink
-        writer = Writer(sink, chunk_size=self._chunk_size, compression=CompressionType.ZSTD,
+        writer = Writer(sink, chunk_size=self._chunk_size, compression=self._compression,
                         index_types=IndexType.ALL, repeat_channels=True, repeat_schemas=True,
                         use_chunking=True, use_statistics=True, use_summary_offsets=True,
                         enable_crcs=True)

@@ -103,6 +103,7 @@ class RunRecorder:
                                                 else max_file_size),
                                  max_duration=(rec.max_duration if max_duration is None
                                                else max_duration),
+                                 compression=rec.compression,
                                  metadata={rf.KEY_PACKAGE_VERSION: __version__,
                                            rf.KEY_NODE_ELEVATIONS: json.dumps(
                                                self._elevation.tolist()),
