@@ -210,7 +210,8 @@ def main() -> None:
                 took, status = exit_after(e, delay, sig, root / f"sig_{e[:4]}_{k}")
                 exits[e].append((delay, took, sig, status))
                 sleeper = subprocess.Popen([sys.executable, "-c",
-                                            "import time; time.sleep(60)"])
+                                            "import time; time.sleep(60)"],
+                                           stderr=subprocess.DEVNULL)
                 time.sleep(delay)
                 t = time.monotonic()
                 sleeper.send_signal(sig)

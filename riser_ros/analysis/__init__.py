@@ -7,15 +7,36 @@ no ROS graph.
 >>> print(format_summary(summary))
 """
 
-from .compare import KEY_FIGURES, comparison, differences
-from .dataset import OUTPUT_COLUMNS, Dataset, Recovery, Series, load_dataset
-from .export import CSV_TOPICS, csv_columns, export_csv
-from .report import analyze, analyze_recording, export_topics, format_summary, write_plots
-from .summary import TRANSFER_INPUTS, TRANSFER_RESPONSES, Analysis, analyse
-from .transfer import TransferFunction, transfer_function
+from __future__ import annotations
 
-__all__ = ["KEY_FIGURES", "comparison", "differences", "OUTPUT_COLUMNS", "Series",
-           "Dataset", "Recovery", "load_dataset", "CSV_TOPICS", "csv_columns",
-           "export_csv", "analyze", "analyze_recording", "export_topics", "format_summary",
-           "write_plots", "TRANSFER_INPUTS", "TRANSFER_RESPONSES", "Analysis", "analyse",
-           "TransferFunction", "transfer_function"]
+import importlib
+
+#: The package's names and the module of each, imported on first use (PEP 562): importing one
+#: light module of the package (``riser sim``'s progress bar) must not load matplotlib and
+#: scipy.signal (2 s on a loaded machine) through the others.
+_EXPORTS = {
+    "KEY_FIGURES": "compare", "comparison": "compare", "differences": "compare",
+    "OUTPUT_COLUMNS": "dataset", "Dataset": "dataset", "Recovery": "dataset",
+    "Series": "dataset", "load_dataset": "dataset",
+    "CSV_TOPICS": "export", "csv_columns": "export", "export_csv": "export",
+    "analyze": "report", "analyze_recording": "report", "export_topics": "report",
+    "format_summary": "report", "write_plots": "report",
+    "TRANSFER_INPUTS": "summary", "TRANSFER_RESPONSES": "summary", "Analysis": "summary",
+    "analyse": "summary",
+    "TransferFunction": "transfer", "transfer_function": "transfer",
+}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -666,6 +666,8 @@ class Simulator:
             self.kernel_switch_time = self.time
             print(f"riser_ros: step kernel compiled: switched from numpy at t = "
                   f"{self.time:.6g} s", file=sys.stderr, flush=True)
+        elif job.pid is None:   # another process's compile, of other terms: compile ours
+            self._start_background_compile()
         else:
             print("riser_ros: the background compile of the step kernel failed: stepping with "
                   "numpy (`riser compile` shows why)", file=sys.stderr, flush=True)
