@@ -101,7 +101,7 @@ class Recorder:
                  stream: BinaryIO | None = None, chunk_size: int = 262144,
                  queue_size: int = 4096, config: Mapping[str, Any] | str | None = None,
                  metadata: Mapping[str, str] | None = None, overwrite: bool = False,
-                 ros_distro: str = "jazzy", poll_interval: float = 0.005,
+                 ros_distro: str = "jazzy", poll_interval: float = 0.02,
                  max_file_size: int = 0, max_duration: float = 0.0,
                  compression: str = "zstd") -> None:
         if not isinstance(name, str) or not name or name in (".", "..") or "/" in name \

@@ -5,8 +5,8 @@ carries every call out in a RunRecorder of its own child process
 (``python -m riser_ros.recording.recorder_process``), so the CDR encoding, the MCAP records,
 the zstd chunks and the file I/O take the other core, not the solver's. The calls keep their
 order; each is pickled in the caller (so the caller may reuse its arrays at once) and a sender
-thread hands them over in groups through the child's stdin; the child reports its
-:class:`~.status.RecorderStatus` back on its stdout (about every 50 ms, and at the end).
+thread hands them over (polling every 20 ms) through the child's stdin; the child reports its
+:class:`~.status.RecorderStatus` back on its stdout (about every 250 ms, and at the end).
 
 The child runs in a session of its own and ignores SIGINT and SIGTERM: a Ctrl-C in a terminal
 reaches the run, which closes the recording, never the child first. When the run's process
@@ -63,9 +63,11 @@ _LENGTH = struct.Struct("<Q")
 _CALLS = frozenset({"write_serialized", "write_elevations", "write_outputs",
                     "write_output_block", "write_clock", "write_profile", "write_current",
                     "write_vessel_offset", "write_scalar", "count_fatigue", "write_encoded"})
-_STATUS_EVERY = 0.05     # child: seconds between two status reports [s]
+_STATUS_EVERY = 0.25     # child: seconds between two status reports [s] (diagnostics: 1 Hz)
 _HEADROOM = 1024         # child: room in its writer's queue above queue_size for one call [-]
-_IDLE = 0.05             # parent sender: longest sleep without a call to hand over [s]
+#: parent sender: its poll of the queue [s] (a call is not handed over at once: waking the
+#: sender for each call cost the node a thread switch per call, ~1 ms of its tick under load)
+_IDLE = 0.02
 #: What the node gives as ``max_unsent`` [s]: the most of its calls a SIGKILL may lose.
 NODE_MAX_UNSENT = 1.0
 _PIPE_MAX = Path("/proc/sys/fs/pipe-max-size")
@@ -130,7 +132,6 @@ class RecorderProcess:
         self._queue_size = int(queue_size)
         self._max_unsent = max_unsent
         self._out: deque[tuple[bytes, float]] = deque()   # (framed call, when offered [s])
-        self._wake = threading.Event()   # set by a call: the sender need not poll
         self._closing = False
         self._dropped = 0
         self._offered = 0        # calls queued here [calls]
@@ -248,7 +249,6 @@ class RecorderProcess:
         data = pickle.dumps(item, protocol=pickle.HIGHEST_PROTOCOL)
         out.append((_LENGTH.pack(len(data)) + data, now))
         self._offered += 1
-        self._wake.set()
         return True
 
     @property
@@ -276,10 +276,9 @@ class RecorderProcess:
                     elif self._closing or not main.is_alive():
                         break
                     else:
-                        # woken by the next call; close() (maybe from a signal handler, so it
-                        # takes no lock) and the main thread's end are seen within _IDLE
-                        self._wake.wait(_IDLE)
-                        self._wake.clear()
+                        # the next calls, close() (maybe from a signal handler, so it takes
+                        # no lock) and the main thread's end are seen within _IDLE
+                        time.sleep(_IDLE)
                         continue
                 try:
                     n = os.write(fd, pending)
