@@ -12,9 +12,10 @@ Three entry points, as a user starts them:
   --ros-args --params-file config/riser.yaml`` (what ros2 run executes);
 - ``riser sim``: ``<prefix>/bin/riser sim config/riser.yaml``.
 
-The first step: for the node, its first displacements message at a subscriber of this
-process (the output a user first sees; DDS discovery included); for riser sim, its first
-progress line (printed at sample 0, just before the first step). A first start after a
+The first step: for the node, the log time of the first displacements in its recording (the
+tick's ROS time, the wall clock; the first output at a subscriber of this process, DDS
+discovery included, is printed beside it); for riser sim, its first progress line (printed
+at sample 0, just before the first step). A first start after a
 fresh install is a start on an empty Numba cache (``NUMBA_CACHE_DIR`` a new directory: the
 kernel's cache then lives there); later starts use the installed cache (warm it first with
 ``riser compile``). References, timed in the same run, interleaved: for the first start, the
@@ -114,14 +115,27 @@ def kill_compiles(cache: Path) -> None:
                 pass
 
 
-def to_first_step(entry: str, cache: Path | None, work: Path) -> float:
-    """Seconds from exec to the first step of ``entry`` [s]."""
+def _first_tick_ns(work: Path) -> int:
+    """Log time of the first displacements a node recorded under ``work`` [ns] (the tick's
+    ROS time: the wall clock)."""
+    from mcap.reader import make_reader
+    files = sorted(work.rglob("*_0.mcap"))
+    if not files:
+        raise SystemExit(f"no recording under {work}")
+    with files[0].open("rb") as fh:
+        return min(m.log_time for _, ch, m in make_reader(fh).iter_messages()
+                   if ch.topic.endswith("/displacements"))
+
+
+def to_first_step(entry: str, cache: Path | None, work: Path) -> tuple[float, float]:
+    """(seconds from exec to the first step of ``entry``, to its first output at a
+    subscriber) [s] (riser sim: its first progress line, both)."""
     domain = new_domain()
     runs = work / "runs"
     runs.mkdir(parents=True, exist_ok=True)
     log = work / "stderr.log"
     probe = FirstOutput(domain) if entry != "riser sim" else None
-    t0 = time.monotonic()
+    t0, wall0 = time.monotonic(), time.time_ns()
     proc = subprocess.Popen(command(entry, runs), env=env_for(domain, cache), cwd=work,
                             stdout=subprocess.DEVNULL, stderr=log.open("w"),
                             start_new_session=True)
@@ -137,7 +151,6 @@ def to_first_step(entry: str, cache: Path | None, work: Path) -> float:
                 time.sleep(0.002)
         if t is None:
             raise SystemExit(f"{entry} did not start:\n{log.read_text()}")
-        return t - t0
     finally:
         if probe is not None:
             probe.close()
@@ -147,6 +160,9 @@ def to_first_step(entry: str, cache: Path | None, work: Path) -> float:
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+    if probe is None:
+        return t - t0, t - t0
+    return (_first_tick_ns(work) - wall0) * 1e-9, t - t0
 
 
 def timed(cmd: list[str], env: dict[str, str]) -> float:
@@ -179,6 +195,7 @@ def main() -> None:
     entries = ("make run", "ros2 run", "riser sim")
     first = {e: [] for e in entries}
     later = {e: [] for e in entries}
+    seen = {e: [] for e in entries}     # later starts: the first output at a subscriber
     compile_ref, floor_ref = [], []
     with tempfile.TemporaryDirectory(prefix="riser_bench_start_") as tmp:
         root = Path(tmp)
@@ -189,11 +206,13 @@ def main() -> None:
                 cache = root / f"cache_{r}_{e.replace(' ', '_')}"
                 cache.mkdir()
                 try:
-                    first[e].append(to_first_step(e, cache, root / f"first_{r}_{e[:4]}"))
+                    first[e].append(to_first_step(e, cache, root / f"first_{r}_{e[:4]}")[0])
                 finally:
                     kill_compiles(cache)
                     shutil.rmtree(cache, ignore_errors=True)
-                later[e].append(to_first_step(e, None, root / f"later_{r}_{e[:4]}"))
+                step, output = to_first_step(e, None, root / f"later_{r}_{e[:4]}")
+                later[e].append(step)
+                seen[e].append(output)
                 floor_ref.append(timed([sys.executable, "-c", FLOOR], os.environ.copy()))
             cache = root / f"cache_ref_{r}"
             compile_ref.append(timed([str(PREFIX / "bin" / "riser"), "compile", str(CONFIG)],
@@ -224,7 +243,7 @@ def main() -> None:
     for e in entries:
         print(f"  {e:9s}  first start (empty cache) {med(first[e]):5.2f} s   later starts "
               f"{med(later[e]):5.2f} s  (x {med(later[e]) / med(floor_ref):.2f} the bare "
-              f"imports)")
+              f"imports; first output at a subscriber {med(seen[e]):.2f} s)")
     print("signal at a moment of the start, time to exit [s] (instant, signal, status)")
     for e, rows in exits.items():
         print(f"  {e:9s}  " + ", ".join(f"{d:.2f} {signal.Signals(s).name[3:]} {took:.2f} "
