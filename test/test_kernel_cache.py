@@ -36,7 +36,8 @@ def _python(code: str, env: dict[str, str] | None = None, path: Path = REPO,
             timeout: float = 600) -> dict:
     env = dict(os.environ if env is None else env,
                PYTHONPATH=str(path), OPENBLAS_NUM_THREADS="1")
-    res = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env,
+    # run in ``path``: ``python -c`` puts its working directory first on sys.path
+    res = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env, cwd=path,
                          capture_output=True, text=True, timeout=timeout)
     assert res.returncode == 0, res.stderr
     return json.loads(res.stdout.splitlines()[-1])
