@@ -5,8 +5,9 @@ waits for its compile (Simulator's kernel_compile="background").
   reinstall) keep it, an edit of banded_kernel.py (which run_steps calls, and which Numba's
   own stamp of step_kernel.py would not see) changes it. Before, ``make run``'s reinstall
   made every start compile again (the cache was flushed as older than the sources).
-- Its directory: NUMBA_CACHE_DIR when set, the package's __pycache__ when writable, else the
-  user's cache, else the temporary directory (an installed package can always write one).
+- Its directory, named after the sources' digest (every copy of the same sources shares
+  it): in NUMBA_CACHE_DIR when set, else the user's cache, else the package's __pycache__,
+  else the temporary directory (an installed package can always write one).
 - A cold cache: the simulator steps with numpy at once, a child process compiles, the steps
   switch to the compiled kernel; the run (from rest under the current: the riser moves)
   then agrees with a compiled-only run to the two kernels' agreement (positions 1e-11
@@ -77,19 +78,23 @@ def test_the_cache_goes_where_the_package_can_write(tmp_path):
     home = tmp_path / "home"
     env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
     env["HOME"] = str(home)
-    pycache = root / "riser_ros" / "model" / "__pycache__"
-    assert _python(DIGEST, env, root)["dir"] == str(pycache)      # a writable install
+    first = _python(DIGEST, env, root)
+    tag = "kernel_" + first["digest"][:16]
+    # the user's cache, named after the sources: every copy of them shares it
+    assert first["dir"] == str(home / ".cache" / "riser_ros" / tag)
     assert _python(DIGEST, dict(env, NUMBA_CACHE_DIR=str(tmp_path / "nc")), root)["dir"] \
-        .startswith(str(tmp_path / "nc"))
-    # a read-only install (root ignores permission bits, so a file stands where the
-    # __pycache__ directory would go): the user's cache
+        == str(tmp_path / "nc" / "riser_ros" / tag)
+    # no writable home (a file where it would be; root ignores permission bits): the
+    # package's own __pycache__ ...
+    (tmp_path / "nohome").write_text("a file, not a directory")
+    env_nohome = dict(env, HOME=str(tmp_path / "nohome"))
+    pycache = root / "riser_ros" / "model" / "__pycache__"
+    assert _python(DIGEST, env_nohome, root)["dir"] == str(pycache)
+    # ... and a read-only install as well: the temporary directory
     shutil.rmtree(pycache, ignore_errors=True)
     pycache.write_text("not a directory")
-    assert _python(DIGEST, env, root)["dir"].startswith(str(home / ".cache" / "riser_ros"))
-    # and no writable home either: the temporary directory
-    (tmp_path / "nohome").write_text("a file, not a directory")
-    env_tmp = dict(env, HOME=str(tmp_path / "nohome"), TMPDIR=str(tmp_path / "tmp"))
     (tmp_path / "tmp").mkdir()
+    env_tmp = dict(env_nohome, TMPDIR=str(tmp_path / "tmp"))
     assert _python(DIGEST, env_tmp, root)["dir"].startswith(str(tmp_path / "tmp"))
 
 

@@ -10,10 +10,13 @@ kernel) puts a cache locator of ours in front of Numba's own for the functions o
   banded solves of banded_kernel.py, which Numba alone would not see change. The digest is
   of the contents, so a reinstall (``pip install --force-reinstall``, which ``make run``
   does, gives every file a new mtime) keeps the cache;
-- the cache directory (:func:`cache_directory`) is the first of: ``NUMBA_CACHE_DIR`` if set,
-  the package's own ``__pycache__`` if it is writable (a venv, a colcon install), the user's
-  cache ``$XDG_CACHE_HOME/riser_ros`` (default ``~/.cache/riser_ros``; a read-only
-  site-packages), the temporary directory ``riser_ros-<uid>``.
+- the cache directory (:func:`cache_directory`) is named after that digest, in the first
+  writable of: ``NUMBA_CACHE_DIR/riser_ros`` if set, the user's cache
+  ``$XDG_CACHE_HOME/riser_ros`` (default ``~/.cache/riser_ros``), the package's own
+  ``__pycache__`` (no writable home), the temporary directory ``riser_ros-<uid>``. So every
+  copy of the same sources shares one compile (``make install`` compiles for the installed
+  package, and ``make run``, which imports the checkout, finds it; so does a colcon install
+  of the same sources), and a read-only site-packages is no obstacle.
 
 :class:`BackgroundCompile` runs ``python -m riser_ros.model.kernel_cache`` with a config on
 its stdin: that child builds a :class:`~.simulator.Simulator` for the config with
@@ -80,16 +83,18 @@ def _writable(path: str) -> bool:
 
 
 def cache_directory() -> str:
-    """The directory that holds the kernel's cache (see the module docstring; chosen once)."""
+    """The directory that holds the kernel's cache (see the module docstring; chosen once):
+    named after :func:`sources_digest`, so that every copy of the same sources (a checkout
+    that ``make run`` imports, its pip install, a colcon install) shares one compile."""
     global _directory
     if _directory is None:
-        tag = "model_" + hashlib.sha1(MODEL_DIR.encode()).hexdigest()[:16]
+        tag = "kernel_" + sources_digest().hex()[:16]
         user = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"),
                                                                  ".cache")
         candidates = [os.path.join(os.environ["NUMBA_CACHE_DIR"], "riser_ros", tag)
                       if os.environ.get("NUMBA_CACHE_DIR") else None,
-                      os.path.join(MODEL_DIR, "__pycache__"),
                       os.path.join(user, "riser_ros", tag),
+                      os.path.join(MODEL_DIR, "__pycache__"),
                       os.path.join(tempfile.gettempdir(), f"riser_ros-{os.getuid()}", tag)]
         _directory = next((c for c in candidates if c and _writable(c)), "")
     return _directory
