@@ -21,7 +21,7 @@ setup(
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools", "numpy", "scipy", "PyYAML", "mcap", "mcap-ros2-support",
-                      "zstandard", "matplotlib", "rainflow",
+                      "zstandard", "lz4", "matplotlib", "rainflow",
                       # the compiled step kernel (solver.kernel: compiled)
                       "numba",
                       # riser sweep: the Dask engine, and Parquet for its results table
@@ -37,8 +37,8 @@ setup(
     python_requires=">=3.10",
     entry_points={
         "console_scripts": [
-            "riser = riser_ros.cli:main",
             # through riser_ros.ros.startup: Ctrl-C while Python imports ends them quietly
+            "riser = riser_ros.ros.startup:riser",
             "riser_node = riser_ros.ros.startup:riser_node",
             "riser_scenario = riser_ros.ros.startup:riser_scenario",
         ],

@@ -56,7 +56,9 @@ def test_the_issues_reproduction_repairs_to_equal_tick_counts(run20, tmp_path):
                   for c, n in summary.statistics.channel_message_counts.items()}
         msgs = [(c.topic, m.log_time) for _, c, m in reader.iter_messages(log_time_order=False)]
     assert len({counts[t] for t in EVERY_TICK}) == 1, counts
-    assert counts["clock"] > 150
+    # the first 300 kB hold 27 ticks of the default riser in VIV (209 of the riser without:
+    # a moving riser's doubles compress less)
+    assert counts["clock"] > 20
     assert whole(msgs)
     # what mcap's reader finds in the complete chunks of the cut file, less the cut tick
     expected = without_last_tick(complete_chunk_messages(run / "t_0.mcap"))

@@ -2,7 +2,8 @@
 independently of riser_ros' salvage with mcap's own reader.
 
 A tick's sample is /clock, displacements, bending_moments, tension, riser_marker and, when
-one is due, fatigue, written one after another with one log time (docs/interfaces.md).
+one is due, fatigue and viv_state, written one after another with one log time
+(docs/interfaces.md).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from mcap.stream_reader import StreamReader
 
 #: The topics of a tick (last name component), the ones of every tick first.
 EVERY_TICK = ("clock", "displacements", "bending_moments", "tension", "riser_marker")
-TICK = EVERY_TICK + ("fatigue",)
+TICK = EVERY_TICK + ("fatigue", "viv_state")
 
 
 def short(topic: str) -> str:

@@ -5,15 +5,25 @@ carries every call out in a RunRecorder of its own child process
 (``python -m riser_ros.recording.recorder_process``), so the CDR encoding, the MCAP records,
 the zstd chunks and the file I/O take the other core, not the solver's. The calls keep their
 order; each is pickled in the caller (so the caller may reuse its arrays at once) and a sender
-thread hands them over in groups through the child's stdin; the child reports its
-:class:`~.status.RecorderStatus` back on its stdout (about every 50 ms, and at the end).
+thread hands them over (polling every 20 ms) through the child's stdin; the child reports its
+:class:`~.status.RecorderStatus` back on its stdout (about every 250 ms, and at the end).
 
 The child runs in a session of its own and ignores SIGINT and SIGTERM: a Ctrl-C in a terminal
 reaches the run, which closes the recording, never the child first. When the run's process
 ends in any way (``close``, an exception, SIGKILL) the child reads the end of its input and
 finishes the file (summary, indexes, metadata.yaml). A child that fails or dies shows in
 ``status.error``; the caller is never raised into. Calls offered while more than
-``queue_size`` of them wait unsent are dropped and counted (in messages).
+``queue_size`` of them wait unsent, or (``max_unsent``) while the oldest unsent one has waited
+longer than ``max_unsent`` seconds, are dropped and counted (in messages).
+
+What a SIGKILL of the run loses: only the calls not yet written into the child's input pipe.
+The pipe is made as large as the system allows (``/proc/sys/fs/pipe-max-size``, 1 MiB by
+default: 2 s of a 100-element node at 50 Hz), the sender writes each call as soon as the pipe
+has room (never more than one call in hand), and the node gives ``max_unsent`` = 1 s
+(:data:`NODE_MAX_UNSENT`): so a node killed while its recording process lags (a loaded
+machine, the child still importing) loses at most the last second of calls. (Before, a child
+whose status report hit the dead parent's closed pipe stopped reading its input there and
+finished the file without what the pipe still held: under load, every sample.)
 
 ``recording.writer: process`` makes ``riser sim`` and the node record this way; ``thread``
 keeps the writer thread of :class:`~.recorder.Recorder` in the run's process; ``auto`` (the
@@ -25,8 +35,10 @@ recording in a child, 0.66 x with the thread).
 
 from __future__ import annotations
 
+import fcntl
 import os
 import pickle
+import select
 import signal
 import struct
 import subprocess
@@ -51,9 +63,14 @@ _LENGTH = struct.Struct("<Q")
 _CALLS = frozenset({"write_serialized", "write_elevations", "write_outputs",
                     "write_output_block", "write_clock", "write_profile", "write_current",
                     "write_vessel_offset", "write_scalar", "count_fatigue", "write_encoded"})
-_STATUS_EVERY = 0.05     # child: seconds between two status reports [s]
+_STATUS_EVERY = 0.25     # child: seconds between two status reports [s] (diagnostics: 1 Hz)
 _HEADROOM = 1024         # child: room in its writer's queue above queue_size for one call [-]
-_IDLE = 0.05             # parent sender: longest sleep without a call to hand over [s]
+#: parent sender: its poll of the queue [s] (a call is not handed over at once: waking the
+#: sender for each call cost the node a thread switch per call, ~1 ms of its tick under load)
+_IDLE = 0.02
+#: What the node gives as ``max_unsent`` [s]: the most of its calls a SIGKILL may lose.
+NODE_MAX_UNSENT = 1.0
+_PIPE_MAX = Path("/proc/sys/fs/pipe-max-size")
 
 
 class RecordingProcessError(RuntimeError):
@@ -96,7 +113,10 @@ class RecorderProcess:
 
     Takes RunRecorder's arguments; ``name`` is chosen (and its directory reserved) here, so
     ``name``, ``path`` and ``directory`` are known at once. queue_size: calls that may wait
-    unsent before further ones are dropped [calls].
+    unsent before further ones are dropped [calls]; max_unsent: the longest the oldest unsent
+    call may wait before further ones are dropped [s] (None: no limit; the node's:
+    :data:`NODE_MAX_UNSENT`); child: a recording process already started with this module's
+    command and pipes (riser_node starts one with the executable), taken if it still runs.
     """
 
     def __init__(self, config: Config, elevation: np.ndarray, name: str | None = None,
@@ -104,15 +124,17 @@ class RecorderProcess:
                  source: str = SOURCE_OFFLINE, frame_id: str = "riser",
                  chunk_size: int | None = None, queue_size: int = 4096,
                  overwrite: bool = False, sim_epoch_ns: int = SIM_EPOCH_NS,
-                 max_file_size: int | None = None, max_duration: float | None = None) -> None:
+                 max_file_size: int | None = None, max_duration: float | None = None,
+                 max_unsent: float | None = None,
+                 child: subprocess.Popen | None = None) -> None:
         directory = Path(directory or config.recording.directory)
         self.name = name or run_name(directory=directory)
         self.namespace = namespace if namespace.endswith("/") else namespace + "/"
         self._dir = directory / self.name
         self._frame_id = frame_id
         self._queue_size = int(queue_size)
-        self._out: deque[bytes] = deque()
-        self._wake = threading.Event()   # set by a call: the sender need not poll
+        self._max_unsent = max_unsent
+        self._out: deque[tuple[bytes, float]] = deque()   # (framed call, when offered [s])
         self._closing = False
         self._dropped = 0
         self._offered = 0        # calls queued here [calls]
@@ -127,8 +149,13 @@ class RecorderProcess:
             [root] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]),
             # one BLAS thread: idle OpenBLAS threads spin and would take the run's core
             OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-        self._proc = subprocess.Popen([sys.executable, "-m", __name__], stdin=subprocess.PIPE,
-                                      stdout=subprocess.PIPE, env=env, start_new_session=True)
+        if child is not None and child.poll() is None:
+            self._proc = child    # started before (its imports done meanwhile): the same child
+        else:
+            self._proc = subprocess.Popen([sys.executable, "-m", __name__],
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                          env=env, start_new_session=True)
+        _enlarge_pipe(self._proc.stdin)
         self._put(("open", (config, np.asarray(elevation, float)), dict(
             name=self.name, directory=str(directory), namespace=namespace, source=source,
             frame_id=frame_id, chunk_size=chunk_size, queue_size=queue_size,
@@ -203,12 +230,8 @@ class RecorderProcess:
         self._closing = True
         if threading.current_thread() is not self._sender:
             self._sender.join(timeout)
-            left = None if timeout is None else max(0.0, timeout)
-            self._reader.join(left)
-            try:
-                self._proc.wait(left)
-            except subprocess.TimeoutExpired:
-                pass
+            # the child's final report says the file is finished: no need to wait for its exit
+            self._reader.join(None if timeout is None else max(0.0, timeout))
         return self.status
 
     def __enter__(self) -> RecorderProcess:
@@ -219,12 +242,16 @@ class RecorderProcess:
 
     # ------------------------------------------------------------------ caller side
     def _put(self, item: tuple, messages: int = 0) -> bool:
-        if self._closing or self._error is not None or len(self._out) >= self._queue_size:
+        now = time.monotonic()
+        out = self._out
+        if (self._closing or self._error is not None or len(out) >= self._queue_size
+                or (self._max_unsent is not None and out
+                    and now - out[0][1] > self._max_unsent)):
             self._dropped += messages
             return False
-        self._out.append(pickle.dumps(item, protocol=pickle.HIGHEST_PROTOCOL))
+        data = pickle.dumps(item, protocol=pickle.HIGHEST_PROTOCOL)
+        out.append((_LENGTH.pack(len(data)) + data, now))
         self._offered += 1
-        self._wake.set()
         return True
 
     @property
@@ -235,25 +262,36 @@ class RecorderProcess:
 
     # ------------------------------------------------------------------ sender thread
     def _send(self) -> None:
+        """Write the calls into the child's input in order, each as soon as the pipe has room
+        (non-blocking writes: at most one call is in hand here, the rest wait in the queue,
+        where the age limit applies)."""
         main = threading.main_thread()
         stdin = self._proc.stdin
         assert stdin is not None
+        fd = stdin.fileno()
+        os.set_blocking(fd, False)
+        pending = memoryview(b"")
         try:
             while True:
-                frames = []
-                while self._out and len(frames) < 256:
-                    frames.append(self._out.popleft())
-                if frames:
-                    stdin.write(b"".join(_LENGTH.pack(len(f)) + f for f in frames))
-                    stdin.flush()
-                    self._handed += len(frames)
+                if not pending:
+                    if self._out:
+                        pending = memoryview(self._out.popleft()[0])
+                    elif self._closing or not main.is_alive():
+                        break
+                    else:
+                        # the next calls, close() (maybe from a signal handler, so it takes
+                        # no lock) and the main thread's end are seen within _IDLE
+                        time.sleep(_IDLE)
+                        continue
+                try:
+                    n = os.write(fd, pending)
+                except BlockingIOError:
+                    select.select([], [fd], [], _IDLE)   # the child reads: room again
                     continue
-                if self._closing or not main.is_alive():
-                    break
-                # woken by the next call; close() (maybe from a signal handler, so it takes no
-                # lock) and the main thread's end are seen within _IDLE
-                self._wake.wait(_IDLE)
-                self._wake.clear()
+                pending = pending[n:]
+                if not pending:
+                    self._handed += 1
+            os.set_blocking(fd, True)
             _write_frame(stdin, ("close",))
             stdin.flush()
         except (OSError, ValueError) as exc:     # the child is gone: say so, drop the rest
@@ -281,24 +319,47 @@ class RecorderProcess:
                 break
             self._status, files, final = frame
             self._files = files
+            if final:
+                return    # the file is finished (the child exits on its own)
         code = self._proc.wait()
-        if not final and self._error is None:
+        if self._error is None:
             self._error = f"recording process exited (code {code}) before finishing the file"
 
 
+def _enlarge_pipe(stream: BinaryIO) -> None:
+    """Make the pipe behind ``stream`` as large as the system allows (what it holds survives
+    a SIGKILL of the writer: the reader still reads it)."""
+    try:
+        size = int(_PIPE_MAX.read_text())
+        fcntl.fcntl(stream.fileno(), fcntl.F_SETPIPE_SZ, size)
+    except (OSError, ValueError, AttributeError):
+        pass   # the default pipe (64 KiB) then
+
+
 def open_run_recorder(config: Config, elevation: np.ndarray, auto: str = "process",
+                      max_unsent: float | None = None, child: subprocess.Popen | None = None,
                       **kwargs) -> RunRecorder | RecorderProcess:
-    """The run recorder ``recording.writer`` asks for: a :class:`RecorderProcess` (process)
-    or a :class:`~.run_recorder.RunRecorder` (thread); ``auto`` is what "auto" means for the
-    caller. Same arguments, same API."""
+    """The run recorder ``recording.writer`` asks for: a :class:`RecorderProcess` (process,
+    with ``max_unsent`` and ``child``) or a :class:`~.run_recorder.RunRecorder` (thread);
+    ``auto`` is what "auto" means for the caller. Same arguments, same API."""
     writer = config.recording.writer
     writer = auto if writer == "auto" else writer
-    cls = RecorderProcess if writer == "process" else RunRecorder
-    return cls(config, elevation, **kwargs)
+    if writer == "process":
+        return RecorderProcess(config, elevation, max_unsent=max_unsent, child=child, **kwargs)
+    return RunRecorder(config, elevation, **kwargs)
 
 
 # ---------------------------------------------------------------------- the child
 def _report(out: BinaryIO, rec: RunRecorder | None, final: bool, error: str | None) -> None:
+    """Status to the run (which may be gone: a report it cannot read changes nothing)."""
+    try:
+        _send_report(out, rec, final, error)
+    except (OSError, ValueError):
+        pass   # the run's end of the pipe is closed (it died): go on reading its input
+
+
+def _send_report(out: BinaryIO, rec: RunRecorder | None, final: bool,
+                 error: str | None) -> None:
     if rec is None:
         status = RecorderStatus(None, False, 0, 0, 0, 0, error)
         files: list[str] = []
@@ -357,6 +418,7 @@ def main() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     _serve(sys.stdin.buffer, sys.stdout.buffer)
+    os._exit(0)   # the file is finished and reported: Python's finalization would only delay
 
 
 if __name__ == "__main__":

@@ -15,7 +15,8 @@ input stays. Runtime parameter changes are validated before and applied after th
 from __future__ import annotations
 
 if __name__ == "__main__":  # run as a program: Ctrl-C during the imports ends it quietly
-    from . import startup  # noqa: F401
+    from . import startup
+    startup.prestart_recorder()   # its imports beside ours
 
 import sys
 import time
@@ -41,7 +42,7 @@ from ..model.plausibility import implausibility
 from ..model.tick_budget import run_within
 from ..model.viv_monitor import VivMonitor, VivState
 from ..recording.output_messages import OutputEncoder
-from ..recording.recorder_process import open_run_recorder
+from ..recording.recorder_process import NODE_MAX_UNSENT, open_run_recorder
 from ..recording.run_recorder import SOURCE_NODE, run_name
 from . import diagnostics as diag
 from . import messages as m
@@ -75,7 +76,8 @@ class RiserNode(Node):
         self._parameter_service = GuardedParameterService(self, self.callback_faults)
         self._params = ParameterBridge(self)
         self._cfg = self._params.declare()
-        self._sim = Simulator(self._cfg)
+        # a cold Numba cache: step with numpy at once, switch when a child has compiled it
+        self._sim = Simulator(self._cfg, kernel_compile="background")
         self._z = self._sim.riser.z.copy()
         n = self._sim.riser.n_nodes
         nd = self._cfg.node
@@ -136,8 +138,13 @@ class RiserNode(Node):
         self._restart_diag_timer()
         self._params.watch(self.callback_faults)
         self._msg_elev = m.fill(m.multiarray(n), self._z)
+
+    def begin(self) -> None:
+        """Once built (a signal during the build abandons it with nothing begun): publish the
+        (latched) elevations and start the configured recording, here, not on the recording
+        worker, so that the first tick is recorded."""
         self._emit(self._pub_elev, self._msg_elev)
-        if self._cfg.recording.enabled:   # here, not on the worker: the first tick is recorded
+        if self._cfg.recording.enabled:
             self._recording.start_now()
 
     # -- state accessed by the parameter bridge -----------------------------------------------
@@ -448,10 +455,13 @@ class RiserNode(Node):
         """A new recorder in recording.directory (``runs/<name>/<name>_0.mcap``)."""
         ns = self.get_namespace()
         directory = self._cfg.recording.directory
-        return open_run_recorder(self._cfg, self._z, auto="process",
+        started = sys.modules.get("riser_ros.ros.startup")   # the executable's, if it ran
+        child = started.take_recorder_child() if started is not None else None
+        return open_run_recorder(self._cfg, self._z, auto="process", child=child,
                                  name=run_name("riser_node", directory),
                                  namespace=ns if ns.endswith("/") else ns + "/",
-                                 source=SOURCE_NODE, frame_id=self._params.frame_id)
+                                 source=SOURCE_NODE, frame_id=self._params.frame_id,
+                                 max_unsent=NODE_MAX_UNSENT)
 
     def destroy_node(self) -> None:
         """Finish a running recording, then destroy the node."""
@@ -474,7 +484,11 @@ def main(args=None) -> int:
     quiet_teardown()
     try:
         stop = shutdown.init(args)
-        node = RiserNode()
+        with stop.building():    # a signal here abandons the build (nothing begun yet)
+            node = RiserNode()
+    except shutdown.StartAborted:
+        shutdown.finish(None)
+        return stop.exit_status
     except (ValueError, TypeError, ParameterException, RuntimeError) as exc:
         text = security_failure(exc, "riser_node")
         if text is None and isinstance(exc, RuntimeError):
@@ -483,10 +497,11 @@ def main(args=None) -> int:
         shutdown.finish(None)
         return 1
     try:
+        node.begin()
         return shutdown.spin(node, stop, make_executor(node))
     finally:
         shutdown.finish(node)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    startup.exit_now(main())   # (Python's finalization skipped: nothing left for it)
