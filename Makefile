@@ -6,7 +6,8 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 ROS_PKGS := ros-jazzy-rclpy[fastrtps] ros-jazzy-common-interfaces
 # colcon and ament_package: `make test` also takes the colcon route (.ci/colcon_route.sh)
-TEST_PKGS := pytest colcon-common-extensions colcon-ros ros-jazzy-ament-package
+# websockets: the live view's tests connect to it as a Foxglove client would
+TEST_PKGS := pytest colcon-common-extensions colcon-ros ros-jazzy-ament-package websockets
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
 # keep DDS discovery on this machine
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST

@@ -24,10 +24,13 @@ setup(
                       # the compiled step kernel (solver.kernel: compiled)
                       "numba",
                       # riser sweep: the Dask engine, and Parquet for its results table
-                      "dask[distributed]", "pyarrow"],
+                      "dask[distributed]", "pyarrow",
+                      # the live view: Foxglove WebSocket server (live.enabled, --live)
+                      "foxglove-sdk"],
     # colcon runs `colcon test` with pytest only when pytest is a declared test dependency
     # (otherwise it falls back to unittest and finds no test); package.xml has the test_depend
-    extras_require={"test": ["pytest"]},
+    # websockets: the live view's tests speak the Foxglove WebSocket protocol with it
+    extras_require={"test": ["pytest", "websockets"]},
     zip_safe=True,
     maintainer="riser_ros developers",
     maintainer_email="maintainers@users.noreply.riserros.example",

@@ -3,9 +3,9 @@
     riser modes CONFIG [--set key=value ...] [--json] [-n N]
     riser static CONFIG [--set ...] [--json]
     riser sim CONFIG [--set ...] [--duration S] [--current SPEED[,DIR][@T]] [--flow Q[@T]]
-              [--vessel-offset X,Y[@T]] [--json]
+              [--vessel-offset X,Y[@T]] [--live [--realtime-factor R]] [--json]
     riser analyze RECORDING [--out DIR] [--csv TOPIC] [--compare OTHER] [--json]
-    riser replay RECORDING [--publish [--rate K]] [--json]
+    riser replay RECORDING [--publish | --live [--host H] [--port P]] [--rate K] [--json]
     riser repair RECORDING [--out DIR | --in-place] [--json]
     riser fatigue RECORDING [--sn-curve F1] [--environment seawater_cp] [--scf 1] [--dff 1]
               [--json]
@@ -25,7 +25,11 @@ from typing import Any, Sequence
 import numpy as np
 
 from .model import ConfigError, Riser, Simulator, load_config
+from .model.config import LiveConfig
 from .model.run import InputEvent, RunResult, parse_event, run_simulation, summarise
+
+#: The declared live.* defaults (riser replay --live's --host and --port).
+_LIVE = LiveConfig()
 
 
 def _load(args: argparse.Namespace):
@@ -126,6 +130,33 @@ def _sim_recording(cfg, args: argparse.Namespace):
     return SimRecording(cfg, Riser(cfg).z, name=args.name, directory=args.directory)
 
 
+def _sim_live(cfg, args: argparse.Namespace):
+    """The live view of a ``riser sim --live`` run (riser_ros.live.sim.LiveSim), or None;
+    its address goes to stderr."""
+    if args.realtime_factor is not None and not args.live:
+        raise ValueError("--realtime-factor paces the live view: give --live too")
+    if not args.live:
+        return None
+    from .live.sim import LiveSim
+    live = LiveSim(cfg, Riser(cfg).z,
+                   1.0 if args.realtime_factor is None else args.realtime_factor)
+    print(f"riser sim: live on {live.url} (Foxglove: Open connection)", file=sys.stderr,
+          flush=True)
+    return live
+
+
+def _hooks(*hooks):
+    """One run_simulation hook calling each of ``hooks`` (None ones left out) in turn."""
+    hooks = [h for h in hooks if h is not None]
+    if not hooks:
+        return None
+
+    def call(*args) -> None:
+        for h in hooks:
+            h(*args)
+    return call
+
+
 def cmd_sim(args: argparse.Namespace) -> int:
     cfg = _load(args)
     events: list[InputEvent] = [parse_event("current", s) for s in args.current or []]
@@ -134,15 +165,25 @@ def cmd_sim(args: argparse.Namespace) -> int:
     if args.scenario:
         events += scenario_events(args.scenario, args.duration)
     progress = _sim_progress(args.duration, enabled=not args.quiet)
-    rec = _sim_recording(cfg, args)
+    live = _sim_live(cfg, args)
+    try:
+        rec = _sim_recording(cfg, args)
+    except BaseException:
+        if live is not None:
+            live.close()
+        raise
     try:
         result: RunResult = run_simulation(
             cfg, args.duration, events, sample_rate=args.sample_rate, progress=progress,
-            on_sample=None if rec is None else rec.on_sample,
-            on_event=None if rec is None else rec.on_event,
+            on_sample=_hooks(live and live.on_sample, rec and rec.on_sample),
+            on_event=_hooks(live and live.on_event, rec and rec.on_event),
             live_fatigue=False)    # the recording counts fatigue live on the samples it takes
     finally:
-        status = rec.close() if rec is not None else None
+        try:
+            status = rec.close() if rec is not None else None
+        finally:
+            if live is not None:
+                live.close()
     summary = summarise(cfg, result)
     summary["recording"] = None if rec is None else str(
         rec.recorder.path if len(rec.recorder.paths) == 1
@@ -180,6 +221,19 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    if args.live and args.publish:
+        raise ValueError("--live and --publish: give one")
+    if args.live:
+        from .live.replay import serve_recording
+
+        def started(server) -> None:
+            print(f"riser replay: live on {server.url} (Foxglove: Open connection)",
+                  file=sys.stderr, flush=True)
+        live = LiveConfig(enabled=True, host=args.host, port=args.port)   # checks them
+        n = serve_recording(args.recording, rate=args.rate, host=live.host, port=live.port,
+                            on_start=started)
+        _emit(args, {"served": n}, f"riser replay: served {n} messages")
+        return 0
     if args.publish:
         from .ros.player import play
         n = play(args.recording, rate=args.rate)
@@ -276,6 +330,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-record", dest="record", action="store_false")
     p.add_argument("--name", help="run name (default riser_sim_<date>_<time>)")
     p.add_argument("--directory", help="where runs/<name>/ goes (default recording.directory)")
+    p.add_argument("--live", action="store_true",
+                   help="serve the run's topics to Foxglove over WebSocket on live.host:"
+                        "live.port (ws://127.0.0.1:8765 by default) as it runs")
+    p.add_argument("--realtime-factor", type=float, metavar="R",
+                   help="with --live: simulated / wall time [-] (default 1; 0: unpaced)")
     p.set_defaults(func=cmd_sim)
     p = sub.add_parser("analyze", help="replay analysis of a recording: summary, plots, CSV")
     p.add_argument("recording", help="a .mcap file or its run directory")
@@ -301,6 +360,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("recording", help="a .mcap file or its run directory")
     p.add_argument("--publish", action="store_true",
                    help="play the recording onto ROS topics paced by log time")
+    p.add_argument("--live", action="store_true",
+                   help="serve the recording to Foxglove over WebSocket, paced by log time")
+    p.add_argument("--host", default=_LIVE.host,
+                   help=f"with --live: address to bind (default {_LIVE.host}: this machine "
+                        "only)")
+    p.add_argument("--port", type=int, default=_LIVE.port,
+                   help=f"with --live: TCP port (default {_LIVE.port}; 0: a free one)")
     p.add_argument("--rate", type=float, default=1.0, help="playback speed factor [-]")
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     p.set_defaults(func=cmd_replay)

@@ -361,6 +361,25 @@ class FatigueConfig(Section):
 
 
 @dataclass(frozen=True)
+class LiveConfig(Section):
+    """The live view: the run's topics served over the Foxglove WebSocket protocol
+    (riser_ros.live; plain data here: the core imports no server)."""
+
+    SECTION = "live"
+    enabled: bool = declare(False, "-", "riser_node serves its recorded topics (the same "
+                            "schemas and CDR bytes) over WebSocket to Foxglove; riser sim "
+                            "--live and riser replay --live serve whatever this says")
+    host: str = declare("127.0.0.1", "-", "address the live server binds: 127.0.0.1 exposes "
+                        "nothing beyond this machine; 0.0.0.0 every interface")
+    port: int = declare(8765, "-", "TCP port of the live server (0: a free port, printed)",
+                        "[0, 65535]")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check(bool(self.host.strip()), "live.host", "must not be empty")
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration; sections as in the YAML."""
 
@@ -376,6 +395,7 @@ class Config:
     recording: RecordingConfig = field(default_factory=RecordingConfig)
     analysis: AnalysisConfig = field(default_factory=AnalysisConfig)
     fatigue: FatigueConfig = field(default_factory=FatigueConfig)
+    live: LiveConfig = field(default_factory=LiveConfig)
 
     def __post_init__(self) -> None:
         t, limit = self.top, self.top.limit(self.riser.length)

@@ -82,6 +82,11 @@ class RunRecorder:
     simulated time zero [ns] that offline writers use (stored in the metadata for replay);
     max_file_size [bytes] / max_duration [s] default to the config's ``recording.*`` (0: one
     file); beyond them the run continues in ``<name>_1.mcap``, ``<name>_2.mcap``, ...
+    sink: where the messages go instead of an MCAP file: an object with the message API of
+    :class:`~.recorder.Recorder` (``add_topic``, ``write``, ``write_batch``, ``close``,
+    ``status``, ``error``, ``path``, ``paths``, ``directory``), e.g. the live view's
+    :class:`riser_ros.live.server.LiveServer`; it gets the channels and bytes a file would
+    (no run directory is made, the file's arguments are unused).
     """
 
     def __init__(self, config: Config, elevation: np.ndarray, name: str | None = None,
@@ -89,10 +94,11 @@ class RunRecorder:
                  source: str = SOURCE_OFFLINE, frame_id: str = "riser",
                  chunk_size: int | None = None, queue_size: int = 4096,
                  overwrite: bool = False, sim_epoch_ns: int = SIM_EPOCH_NS,
-                 max_file_size: int | None = None, max_duration: float | None = None) -> None:
+                 max_file_size: int | None = None, max_duration: float | None = None,
+                 sink=None) -> None:
         rec = config.recording
         directory = directory or rec.directory
-        self.name = name or run_name(directory=directory)
+        self.name = name or ("live" if sink is not None else run_name(directory=directory))
         self.namespace = namespace if namespace.endswith("/") else namespace + "/"
         self._elevation = np.asarray(elevation, float).ravel()
         self.recorder = Recorder(self.name, directory=directory,
@@ -107,7 +113,8 @@ class RunRecorder:
                                            rf.KEY_NODE_ELEVATIONS: json.dumps(
                                                self._elevation.tolist()),
                                            rf.KEY_RUN_NAME: self.name, rf.KEY_SOURCE: source,
-                                           rf.KEY_SIM_EPOCH_NS: str(int(sim_epoch_ns))})
+                                           rf.KEY_SIM_EPOCH_NS: str(int(sim_epoch_ns))}
+                                 ) if sink is None else sink
         for t in rf.TOPICS:
             self.recorder.add_topic(self.topic(t.name), t.type_name, t.qos)
         self._encoder = OutputEncoder(self._elevation, config.riser.outer_diameter, frame_id)

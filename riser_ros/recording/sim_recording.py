@@ -31,14 +31,19 @@ class SimRecording:
     cfg: the run's config; elevation: node elevations (n,) [m]; name/directory: as for the
     run recorder (default ``riser_sim_<date>_<time>`` in ``recording.directory``); fatigue
     (default ``fatigue.enabled``): count fatigue live in the recorder and record its updates
-    (run_simulation's own ``live_fatigue`` can then stay off).
+    (run_simulation's own ``live_fatigue`` can then stay off). recorder: a run recorder to
+    write to instead of a new one (e.g. one over the live server, :mod:`riser_ros.live`);
+    block: samples handed over at once [-] (1: each as it comes).
     """
 
     def __init__(self, cfg: Config, elevation: np.ndarray, name: str | None = None,
-                 directory: str | None = None, fatigue: bool | None = None) -> None:
+                 directory: str | None = None, fatigue: bool | None = None,
+                 recorder: RunRecorder | RecorderProcess | None = None,
+                 block: int = BLOCK) -> None:
         directory = directory or cfg.recording.directory
         self._cfg = cfg
-        self.recorder: RunRecorder | RecorderProcess = open_run_recorder(
+        self._block = max(1, int(block))
+        self.recorder: RunRecorder | RecorderProcess = recorder or open_run_recorder(
             cfg, elevation, auto="thread", name=name or run_name("riser_sim", directory),
             directory=directory)
         self.recorder.write_elevations(stamp_ns(0.0))
@@ -77,7 +82,7 @@ class SimRecording:
             self._result = result
             self._record_inputs(sim, stamp_ns(result.time[i]))
         self._next = i + 1
-        if self._next - self._first >= BLOCK:
+        if self._next - self._first >= self._block:
             self.flush()
 
     def on_event(self, sim: Simulator, ev: InputEvent) -> None:

@@ -77,6 +77,7 @@ class RiserNode(Node):
         self._input_ns: dict[str, int] = {}
         self._recorder: RunRecorder | RecorderProcess | None = None
         self._recording_error: str | None = None
+        self._live: RunRecorder | None = None   # the live view: served as recorded
         self._use_sim_time = bool(self.get_parameter("use_sim_time").value)
 
         # the outputs are published as the CDR bytes the recording stores (one encoding)
@@ -109,6 +110,8 @@ class RiserNode(Node):
         self._restart_tick_timer()
         self._restart_diag_timer()
         self._params.watch()
+        if self._cfg.live.enabled:
+            self._start_live()
         if self._cfg.recording.enabled:
             ok, text = self._start_recording()
             self.get_logger().info(text) if ok else self.get_logger().error(text)
@@ -309,8 +312,10 @@ class RiserNode(Node):
             text = stopped if text == "ok" else f"{text}; {stopped}"
         status = diag.status_array(_time_msg(self._stamp_ns()), level, text, values)
         self._emit(self._pub_diag, status)
-        self._record(lambda rec, now: rec.write_serialized("/diagnostics",
-                                                           serialize_message(status), now))
+        # serialized once: rclpy leaves the CDR padding bytes undefined, and the recording
+        # and the live view must hold the same bytes
+        data = serialize_message(status)
+        self._record(lambda rec, now: rec.write_serialized("/diagnostics", data, now))
         self._period = diag.Period(wall0=now_wall, sim0=sim.time,
                                    dropped0=pacer.dropped_total, resets0=self._resets,
                                    first=False)
@@ -328,8 +333,10 @@ class RiserNode(Node):
                                          c.current.profile_interpolation, c.top.ramp_time),
                    reject):
             self._input_ns[topic] = self.get_clock().now().nanoseconds
-        # every input received, accepted or not, as received (replay re-checks)
-        self._record(lambda rec, now: rec.write_serialized(topic, serialize_message(msg), now))
+        # every input received, accepted or not, as received (replay re-checks); serialized
+        # once, so the recording and the live view hold the same bytes
+        data = serialize_message(msg)
+        self._record(lambda rec, now: rec.write_serialized(topic, data, now))
 
     # -- services -------------------------------------------------------------------------------
     def _srv_reset(self, request, response):
@@ -363,11 +370,17 @@ class RiserNode(Node):
         """Hand published outputs or a received input to the recorder, if one runs:
         ``write(recorder, now)``, now = the node's ROS time [ns] (the log time of an input at
         reception). A recorder that failed (full disk, ...) is closed and reported in
-        /diagnostics; the node keeps running."""
+        /diagnostics; the node keeps running. The live view (``live.enabled``) gets the same
+        call at the same time, so it serves what is recorded."""
         rec = self._recorder
+        if rec is None and self._live is None:
+            return
+        now = self.get_clock().now().nanoseconds
+        if self._live is not None:
+            write(self._live, now)
         if rec is None:
             return
-        write(rec, self.get_clock().now().nanoseconds)
+        write(rec, now)
         error = rec.error
         if error is not None:
             self._recording_error = f"{type(error).__name__}: {error}"
@@ -410,9 +423,27 @@ class RiserNode(Node):
         return True, (f"recording finished: {status.path} ({status.message_count} messages, "
                       f"{status.dropped} dropped)")
 
+    def _start_live(self) -> None:
+        """Serve the recorded topics over WebSocket on live.host:live.port (riser_ros.live;
+        imported here, so a node without the live view never loads the server)."""
+        from ..live import open_live_run
+        ns = self.get_namespace()
+        try:
+            self._live = open_live_run(self._cfg, self._z, name=NODE_NAME,
+                                       namespace=ns if ns.endswith("/") else ns + "/",
+                                       source=SOURCE_NODE, frame_id=self._params.frame_id)
+        except OSError as exc:      # the port taken, ...: the node runs on without it
+            self.get_logger().error(f"no live view: {exc}")
+            return
+        self.get_logger().info(f"live view on {self._live.recorder.url} "
+                               "(Foxglove: Open connection)")
+
     def destroy_node(self) -> None:
-        """Finish a running recording, then destroy the node."""
+        """Finish a running recording and stop the live view, then destroy the node."""
         self._stop_recording()
+        live, self._live = self._live, None
+        if live is not None:
+            live.close()
         super().destroy_node()
 
 
