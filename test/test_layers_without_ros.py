@@ -1,7 +1,7 @@
 """The layers under ``riser_ros/ros/`` import no ROS: every module of riser_ros.model,
-riser_ros.recording, riser_ros.analysis and riser_ros.sweep, and riser_ros.cli, imports in a
-fresh interpreter whose import system refuses every ROS package (and mcap_ros2, an optional
-decoder)."""
+riser_ros.recording, riser_ros.analysis, riser_ros.sweep and riser_ros.live, and riser_ros.cli,
+imports in a fresh interpreter whose import system refuses every ROS package (and mcap_ros2, an
+optional decoder)."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ class Refuse:
 sys.meta_path.insert(0, Refuse())
 import riser_ros
 names = ["riser_ros.cli"]
-for pkg in ("model", "recording", "analysis", "sweep"):
+for pkg in ("model", "recording", "analysis", "sweep", "live"):
     mod = importlib.import_module(f"riser_ros.{pkg}")
     names.append(mod.__name__)
     names += [m.name for m in pkgutil.iter_modules(mod.__path__, mod.__name__ + ".")]
@@ -56,6 +56,7 @@ def test_model_recording_analysis_and_cli_import_without_ros():
     imported = set(out["imported"])
     for name in ("riser_ros.recording.run_format", "riser_ros.recording.run_recorder",
                  "riser_ros.recording.cdr", "riser_ros.analysis.replay",
+                 "riser_ros.live.server",
                  "riser_ros.analysis.dataset", "riser_ros.model.simulator"):
         assert name in imported
     # the guard itself works: a ROS import in that interpreter fails

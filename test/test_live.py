@@ -314,3 +314,92 @@ def test_node_serves_two_clients_in_real_time_and_ignores_a_bad_one(tmp_path):
     assert {m[0] for m in clients[0].messages} >= {"/displacements", "/tension", "/clock",
                                                     "/riser_marker", "/diagnostics"}
     check_elevations(clients[2], 40)
+
+
+# -- layers ------------------------------------------------------------------------------------
+
+NO_FOXGLOVE = r"""
+import importlib, pkgutil, sys
+class Refuse:
+    def find_spec(self, name, path=None, target=None):
+        if name.partition(".")[0] == "foxglove":
+            raise ImportError(f"{name} is blocked")
+sys.meta_path.insert(0, Refuse())
+names = ["riser_ros.cli", "riser_ros.ros.node"]
+for pkg in ("model", "recording", "analysis", "sweep"):
+    mod = importlib.import_module(f"riser_ros.{pkg}")
+    names += [m.name for m in pkgutil.iter_modules(mod.__path__, mod.__name__ + ".")]
+for name in names:
+    importlib.import_module(name)
+print(sorted(m for m in sys.modules if m.partition(".")[0] == "foxglove"))
+"""
+
+
+def test_only_the_live_layer_imports_the_server():
+    """model, recording, analysis, sweep, the CLI and the node import without foxglove-sdk
+    (the node and the CLI load riser_ros.live only for a live view)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
+    res = subprocess.run([sys.executable, "-c", NO_FOXGLOVE], env=env, capture_output=True,
+                         text=True, timeout=120, cwd=ROOT)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip().splitlines()[-1] == "[]"
+
+
+# -- the Foxglove layout -------------------------------------------------------------------------
+
+LAYOUT = ROOT / "config" / "foxglove" / "riser.json"
+#: Topics of other issues' branches that the layout already shows (issue 15's VIV state):
+#: served once they are in the run format's table, which the live view follows by itself.
+PENDING = {"/viv_state"}
+PATH_TOPIC = re.compile(r"^(/[A-Za-z0-9_/]+?)(?:\.|$)")
+
+
+def _layout_topics(layout: dict) -> set[str]:
+    topics = set()
+    for panel_id, cfg in layout["configById"].items():
+        for p in cfg.get("paths", []):
+            topics.add(PATH_TOPIC.match(p["value"]).group(1))
+        topics.update(cfg.get("topics", {}))
+    return topics
+
+
+def test_the_layout_shows_served_topics_at_the_right_indices(tmp_path):
+    """Every topic the layout plots is served (the run format's table, or the layout's own
+    script output); its indices address, for config/riser.yaml's run, the top node's wall and
+    effective tension (both the applied riser.top_tension at the top pin, no gauge pressure
+    there: docs/physics.md §3) and v of the node nearest the middle of the current band."""
+    from riser_ros.cli import main
+    from riser_ros.recording import run_format as rf
+    from mcap_ros2.decoder import DecoderFactory
+    layout = json.loads(LAYOUT.read_text())
+    served = {t.name if t.name.startswith("/") else "/" + t.name for t in rf.TOPICS}
+    script = layout["userNodes"]["riser_watch"]["sourceCode"]
+    script_inputs = set(re.findall(r'"(/[a-z_]+)"', script.split("export const output")[0]))
+    out = re.search(r'export const output = "([^"]+)"', script).group(1)
+    assert script_inputs == {"/displacements", "/fatigue"} and script_inputs <= served
+    assert _layout_topics(layout) - served - PENDING == {out}
+    assert layout["configById"]["3D!riser"]["topics"] == {"/riser_marker": {"visible": True}}
+    assert rf.topic("tension").labels[1] == "effective_wall"     # columns T_e, T_w
+    assert rf.topic("displacements").labels[1] == "u_v_w"         # columns u, v, w
+    # the indices on a run of config/riser.yaml itself
+    assert main(["sim", str(CONFIG), "--duration", "0.04", "--quiet", "--record", "--name",
+                 "layout", "--directory", str(tmp_path)]) == 0
+    schemas, msgs = recorded_messages(tmp_path / "layout" / "layout_0.mcap")
+    factory = DecoderFactory()
+    first = {}
+    for topic, _, data in msgs:
+        first.setdefault(topic, factory.decoder_for("cdr", schemas[topic])(data))
+    cfg = load_config(CONFIG)
+    var = layout["globalVariables"]
+    tension = first["/tension"].data
+    assert math.isclose(tension[var["top_wall_tension"]], cfg.riser.top_tension, rel_tol=1e-9)
+    assert math.isclose(tension[var["top_effective_tension"]], cfg.riser.top_tension,
+                        rel_tol=1e-9)
+    assert var["top_wall_tension"] == len(tension) - 1           # the last entry: top, T_w
+    z = np.asarray(first["/node_elevations"].data)
+    node, column = divmod(var["mid_band_crossflow"], 3)
+    assert column == 1
+    middle, h = 0.5 * (cfg.current.z_min + cfg.current.z_max), z[1] - z[0]
+    assert abs(z[node] - middle) <= 0.5 * h + 1e-12, (z[node], middle)
+    assert first["/riser_marker"].header.frame_id == layout["configById"]["3D!riser"][
+        "followTf"]
