@@ -367,8 +367,9 @@ class LiveConfig(Section):
 
     SECTION = "live"
     enabled: bool = declare(False, "-", "riser_node serves its recorded topics (the same "
-                            "schemas and CDR bytes) over WebSocket to Foxglove; riser sim "
-                            "--live and riser replay --live serve whatever this says")
+                            "schemas and CDR bytes) to Foxglove over WebSocket on live.host:"
+                            "live.port (riser sim --live and riser replay --live serve "
+                            "without it)")
     host: str = declare("127.0.0.1", "-", "address the live server binds: 127.0.0.1 exposes "
                         "nothing beyond this machine; 0.0.0.0 every interface")
     port: int = declare(8765, "-", "TCP port of the live server (0: a free port, printed)",
