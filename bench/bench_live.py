@@ -11,7 +11,8 @@ the machine's load falls on all of them alike):
 - ``client``: ``live.enabled`` true, one WebSocket client (``websockets``, subprotocol
   foxglove.sdk.v1) subscribed to every channel.
 
-Per run, after a 3 s warm-up, the node's CPU over ``--duration`` seconds (utime + stime of the
+Per run, once the node publishes (its first /diagnostics, and with a client the first
+message received) and after a 3 s warm-up, the node's CPU over ``--duration`` seconds (utime + stime of the
 node and its children from /proc, in % of one core). In the ``client`` runs, the latency from
 the sample's log time (the node's ROS time, the system clock, read just before it encodes and
 publishes the tick) to the client's receipt of ``/displacements`` (p50, p99 [ms]). Printed:
@@ -38,7 +39,7 @@ import websockets
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "bench"))
 sys.path.insert(0, str(REPO / "test"))
-from bench_node import cpu_seconds, start_node  # noqa: E402
+from bench_node import Probe, cpu_seconds, start_node  # noqa: E402
 from ros_domain import new_domain  # noqa: E402
 
 WARM_UP = 3.0      # [s]
@@ -106,9 +107,21 @@ def run(config: Path, condition: str, duration: float) -> dict:
     params = {"node.realtime_factor": "1.0", "recording.enabled": "false",
               "live.enabled": "false" if condition == "off" else "true",
               "live.port": str(port)}
-    proc = start_node(new_domain(), config, params)
-    client = Subscriber(f"ws://127.0.0.1:{port}") if condition == "client" else None
+    domain = new_domain()
+    proc = start_node(domain, config, params)
+    client = None
     try:
+        # up: its first /diagnostics (the probe leaves before the measurement)
+        probe = Probe(domain)
+        up = probe.spin(60.0, until=lambda: bool(probe.diag))
+        probe.close()
+        if not up:
+            raise RuntimeError("the node never published /diagnostics")
+        if condition == "client":
+            client = Subscriber(f"ws://127.0.0.1:{port}")
+            end = time.monotonic() + CONNECT
+            while not client.latency and time.monotonic() < end:
+                time.sleep(0.05)
         time.sleep(WARM_UP)
         if client is not None:
             client.latency.clear()

@@ -403,3 +403,11 @@ def test_the_layout_shows_served_topics_at_the_right_indices(tmp_path):
     assert abs(z[node] - middle) <= 0.5 * h + 1e-12, (z[node], middle)
     assert first["/riser_marker"].header.frame_id == layout["configById"]["3D!riser"][
         "followTf"]
+
+
+def test_replay_live_refuses_a_port_out_of_range(tmp_path, capsys):
+    """--port is held to live.port's declared interval [0, 65535] (one line, exit 2)."""
+    from riser_ros.cli import main
+    assert main(["replay", str(tmp_path), "--live", "--port", "65536"]) == 2
+    err = capsys.readouterr().err
+    assert "live.port" in err and "[0, 65535]" in err and "Traceback" not in err, err

@@ -82,9 +82,9 @@ def test_every_numeric_key_has_a_range_that_admits_what_the_core_accepts_at_both
     decl = {d.name: d.descriptor for d in declarations()}
     numeric = [(n, dflt, s) for n, dflt, s in PARAMETERS
                if isinstance(dflt, (int, float)) and not isinstance(dflt, bool)]
-    assert len(numeric) == 63   # riser 16, fluid 3, hydro 2, current 4, flow 2, top 7,
+    assert len(numeric) == 64   # riser 16, fluid 3, hydro 2, current 4, flow 2, top 7,
     #                             viv 8, solver 3, node 4, recording 3, analysis 1, fatigue 9,
-    #                             marker 1
+    #                             live 1, marker 1
     for name, default, spec in numeric:
         d = decl[name]
         assert bool(d.integer_range) == isinstance(default, int), name

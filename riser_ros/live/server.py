@@ -138,19 +138,20 @@ class LiveServer:
             return False
         latest = self._time
         for entry in messages:
-            topic, data, t = entry[0], bytes(entry[1]), int(entry[2])
+            topic, data, t = entry[0], entry[1], int(entry[2])
             channel = self._channels.get(topic)
             if channel is None:
                 raise ValueError(f"topic {topic!r} has no type: add_topic() it before writing")
             if topic in self._latched:
                 with self._lock:
-                    self._latched[topic], self._latched_time[topic] = data, t
-            channel.log(data, log_time=t)
-            self.message_count += 1
-            self.bytes_served += len(data)
+                    self._latched[topic], self._latched_time[topic] = bytes(data), t
+            if channel.has_sinks():      # a subscribed client: no work for the SDK otherwise
+                channel.log(bytes(data), log_time=t)
+                self.message_count += 1
+                self.bytes_served += len(data)
             latest = max(latest, t)
-        if latest > self._time:
-            self._time = latest
+        self._time, was = latest, self._time
+        if latest > was and self._subscriptions:
             self._server.broadcast_time(latest)
         return True
 
@@ -168,7 +169,7 @@ class LiveServer:
 
     @property
     def status(self) -> RecorderStatus:
-        """Messages served (logged to the channels), bytes, no file."""
+        """Messages served (logged to a channel a client subscribes to), bytes, no file."""
         return RecorderStatus(path=None, is_open=not self._closed,
                               message_count=self.message_count,
                               bytes_written=self.bytes_served, dropped=0, queued=0, error=None)
