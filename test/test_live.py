@@ -411,3 +411,35 @@ def test_replay_live_refuses_a_port_out_of_range(tmp_path, capsys):
     assert main(["replay", str(tmp_path), "--live", "--port", "65536"]) == 2
     err = capsys.readouterr().err
     assert "live.port" in err and "[0, 65535]" in err and "Traceback" not in err, err
+
+
+def test_a_topic_added_to_the_table_is_served_without_a_change(monkeypatch):
+    """The channels come from the run format's table: a table with one more topic (issue 15's
+    viv_state, std_msgs/Float64MultiArray 2 x 4) is advertised with that type's schema, and a
+    message written to it reaches a client as written."""
+    from riser_ros.live import open_live_run
+    from riser_ros.recording import run_format as rf
+    from riser_ros.recording.cdr import encode_multiarray
+    extra = rf.Topic("viv_state", "std_msgs/msg/Float64MultiArray", rf.OUTPUT_QOS, False,
+                     ("direction", "mode_frequency_rms_elevation"))
+    if not any(t.name == "viv_state" for t in rf.TOPICS):
+        monkeypatch.setattr(rf, "TOPICS", rf.TOPICS + (extra,))
+    cfg = load_config(CONFIG, overrides=["live.port=0", f"solver.n_elements={N_EL}"])
+    run = open_live_run(cfg, np.linspace(0.0, LENGTH, N_EL + 1))
+    client = LiveClient(run.recorder.url)
+    try:
+        assert client.wait_until(lambda: run.recorder.subscriptions == len(rf.TOPICS))
+        ch = client.topics()["/viv_state"]
+        assert ch["schemaName"] == "std_msgs/msg/Float64MultiArray"
+        assert ch["schema"].startswith("# This was originally provided as an example")
+        data = encode_multiarray(np.array([[3.0, 1.2, 0.4, 5.1], [1.0, 0.6, 0.1, 2.0]]),
+                                 extra.labels)
+        run.write_serialized("viv_state", data, 123)
+        assert client.wait_until(lambda: any(m[0] == "/viv_state" for m in client.messages))
+        got = [m for m in client.messages if m[0] == "/viv_state"][0]
+        assert (got[1], got[2]) == (123, data)
+        msg = decoders(client)["/viv_state"](got[2])
+        assert list(msg.data) == [3.0, 1.2, 0.4, 5.1, 1.0, 0.6, 0.1, 2.0]
+    finally:
+        client.close()
+        run.close()
