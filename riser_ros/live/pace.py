@@ -11,9 +11,9 @@ __all__ = ["WallPace"]
 class WallPace:
     """Hold a caller to ``factor`` x the wall clock: :meth:`wait` ``(t)`` returns once the
     wall time since the first call is (t - t_first) / factor [s]. ``factor`` [-] > 0, or 0 for
-    no pacing (as fast as possible, as ``node.realtime_factor`` 0). Late calls do not wait;
-    the debt is not carried (a pause in the caller does not make it race afterwards beyond
-    catching up to the schedule)."""
+    no pacing (as fast as possible, as ``node.realtime_factor`` 0). The schedule is fixed at
+    the first call: a call that comes late does not wait, so a caller that fell behind (a slow
+    step, a loaded machine) runs unpaced until it is back on schedule."""
 
     def __init__(self, factor: float) -> None:
         factor = float(factor)
