@@ -43,7 +43,7 @@ from ..model.tick_budget import run_within
 from ..model.viv_monitor import VivMonitor, VivState
 from ..recording.output_messages import OutputEncoder
 from ..recording.recorder_process import NODE_MAX_UNSENT, open_run_recorder
-from ..recording.run_recorder import SOURCE_NODE, run_name
+from ..recording.run_recorder import SOURCE_NODE, RunRecorder, run_name
 from . import diagnostics as diag
 from . import messages as m
 from . import shutdown
@@ -98,6 +98,7 @@ class RiserNode(Node):
         self._recording = RecordingControl(self._open_recorder,
                                            lambda rec: rec.write_elevations(self._now_ns()),
                                            self._now_ns, self.get_logger())
+        self._live: RunRecorder | None = None   # the live view: served as recorded
         self._use_sim_time = bool(self.get_parameter("use_sim_time").value)
 
         # the outputs are published as the CDR bytes the recording stores (one encoding)
@@ -140,9 +141,14 @@ class RiserNode(Node):
         self._msg_elev = m.fill(m.multiarray(n), self._z)
 
     def begin(self) -> None:
-        """Once built (a signal during the build abandons it with nothing begun): publish the
-        (latched) elevations and start the configured recording, here, not on the recording
-        worker, so that the first tick is recorded."""
+        """Once built (a signal during the build abandons it with nothing begun): start the
+        live view (``live.enabled``), publish the (latched) elevations, and start the
+        configured recording, here, not on the recording worker, so that the first tick is
+        recorded."""
+        if self._cfg.live.enabled:
+            self._start_live()
+            if self._live is not None:
+                self._live.write_elevations(self._now_ns())
         self._emit(self._pub_elev, self._msg_elev)
         if self._cfg.recording.enabled:
             self._recording.start_now()
@@ -383,8 +389,10 @@ class RiserNode(Node):
             text = stopped if text == "ok" else f"{text}; {stopped}"
         status = diag.status_array(_time_msg(self._stamp_ns()), level, text, values)
         self._emit(self._pub_diag, status)
-        self._record(lambda rec, now: rec.write_serialized("/diagnostics",
-                                                           serialize_message(status), now))
+        # serialized once: rclpy leaves the CDR padding bytes undefined, and the recording
+        # and the live view must hold the same bytes
+        data = serialize_message(status)
+        self._record(lambda rec, now: rec.write_serialized("/diagnostics", data, now))
         self._period = diag.Period(wall0=now_wall, sim0=sim.time,
                                    dropped0=pacer.dropped_total, resets0=self._resets,
                                    first=False)
@@ -403,8 +411,10 @@ class RiserNode(Node):
                    reject):
             self._input_ns[topic] = self.get_clock().now().nanoseconds
             self._changes += 1
-        # every input received, accepted or not, as received (replay re-checks)
-        self._record(lambda rec, now: rec.write_serialized(topic, serialize_message(msg), now))
+        # every input received, accepted or not, as received (replay re-checks); serialized
+        # once, so the recording and the live view hold the same bytes
+        data = serialize_message(msg)
+        self._record(lambda rec, now: rec.write_serialized(topic, data, now))
 
     # -- services -------------------------------------------------------------------------------
     def _srv_reset(self, request, response):
@@ -448,8 +458,12 @@ class RiserNode(Node):
         """Hand published outputs or a received input to the recorder, if one runs:
         ``write(recorder, now)``, now = the node's ROS time [ns] (the log time of an input at
         reception). A recorder that failed (full disk, ...) is reported in /diagnostics and
-        finished off the executor; the node keeps running."""
-        self._recording.write(write)
+        finished off the executor; the node keeps running. The live view (``live.enabled``)
+        gets the same call with the same time, so it serves what is recorded."""
+        now = self._now_ns()
+        if self._live is not None:
+            write(self._live, now)
+        self._recording.write(write, now)
 
     def _open_recorder(self):
         """A new recorder in recording.directory (``runs/<name>/<name>_0.mcap``)."""
@@ -463,9 +477,27 @@ class RiserNode(Node):
                                  source=SOURCE_NODE, frame_id=self._params.frame_id,
                                  max_unsent=NODE_MAX_UNSENT)
 
+    def _start_live(self) -> None:
+        """Serve the recorded topics over WebSocket on live.host:live.port (riser_ros.live;
+        imported here, so a node without the live view never loads the server)."""
+        from ..live import open_live_run
+        ns = self.get_namespace()
+        try:
+            self._live = open_live_run(self._cfg, self._z, name=NODE_NAME,
+                                       namespace=ns if ns.endswith("/") else ns + "/",
+                                       source=SOURCE_NODE, frame_id=self._params.frame_id)
+        except OSError as exc:      # the port taken, ...: the node runs on without it
+            self.get_logger().error(f"no live view: {exc}")
+            return
+        self.get_logger().info(f"live view on {self._live.recorder.url} "
+                               "(Foxglove: Open connection)")
+
     def destroy_node(self) -> None:
-        """Finish a running recording, then destroy the node."""
+        """Finish a running recording and stop the live view, then destroy the node."""
         self._recording.close()
+        live, self._live = self._live, None
+        if live is not None:
+            live.close()
         super().destroy_node()
 
 

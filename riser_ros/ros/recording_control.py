@@ -73,14 +73,14 @@ class RecordingControl:
             return True, "starting a recording (its path follows in the log and /diagnostics)"
         return True, f"stopping the recording {rec.path if rec is not None else ''}".rstrip()
 
-    def write(self, write: Callable[[Any, int], object]) -> None:
+    def write(self, write: Callable[[Any, int], object], now: int | None = None) -> None:
         """``write(recorder, now)`` on the running recorder, if one runs (now: the node's
-        clock [ns]); a recorder found failed is detached, reported and finished by the
-        worker."""
+        clock [ns], read here unless given); a recorder found failed is detached, reported
+        and finished by the worker."""
         rec = self._recorder
         if rec is None:
             return
-        write(rec, self._now_ns())
+        write(rec, self._now_ns() if now is None else now)
         if rec.error is not None:
             self._failed(rec)
 
