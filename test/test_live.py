@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from riser_ros.model import load_config
+from riser_ros.model import Riser, load_config
 from foxglove_client import (LiveClient, check_advertised, check_received_as_recorded,
                              decoders, listening_addresses, recorded_messages)
 
@@ -348,9 +348,6 @@ def test_only_the_live_layer_imports_the_server():
 # -- the Foxglove layout -------------------------------------------------------------------------
 
 LAYOUT = ROOT / "config" / "foxglove" / "riser.json"
-#: Topics of other issues' branches that the layout already shows (issue 15's VIV state):
-#: served once they are in the run format's table, which the live view follows by itself.
-PENDING = {"/viv_state"}
 PATH_TOPIC = re.compile(r"^(/[A-Za-z0-9_/]+?)(?:\.|$)")
 
 
@@ -366,8 +363,8 @@ def _layout_topics(layout: dict) -> set[str]:
 def test_the_layout_shows_served_topics_at_the_right_indices(tmp_path):
     """Every topic the layout plots is served (the run format's table, or the layout's own
     script output); its indices address, for config/riser.yaml's run, the top node's wall and
-    effective tension (both the applied riser.top_tension at the top pin, no gauge pressure
-    there: docs/physics.md §3) and v of the node nearest the middle of the current band."""
+    effective tension (both the static top tension at the top pin, no gauge pressure there:
+    docs/physics.md §3) and v of the node nearest the middle of the current band."""
     from riser_ros.cli import main
     from riser_ros.recording import run_format as rf
     from mcap_ros2.decoder import DecoderFactory
@@ -377,7 +374,7 @@ def test_the_layout_shows_served_topics_at_the_right_indices(tmp_path):
     script_inputs = set(re.findall(r'"(/[a-z_]+)"', script.split("export const output")[0]))
     out = re.search(r'export const output = "([^"]+)"', script).group(1)
     assert script_inputs == {"/displacements", "/fatigue"} and script_inputs <= served
-    assert _layout_topics(layout) - served - PENDING == {out}
+    assert _layout_topics(layout) - served == {out}
     assert layout["configById"]["3D!riser"]["topics"] == {"/riser_marker": {"visible": True}}
     assert rf.topic("tension").labels[1] == "effective_wall"     # columns T_e, T_w
     assert rf.topic("displacements").labels[1] == "u_v_w"         # columns u, v, w
@@ -392,9 +389,9 @@ def test_the_layout_shows_served_topics_at_the_right_indices(tmp_path):
     cfg = load_config(CONFIG)
     var = layout["globalVariables"]
     tension = first["/tension"].data
-    assert math.isclose(tension[var["top_wall_tension"]], cfg.riser.top_tension, rel_tol=1e-9)
-    assert math.isclose(tension[var["top_effective_tension"]], cfg.riser.top_tension,
-                        rel_tol=1e-9)
+    top = Riser(cfg).static_state().top_tension     # the static state's (the top spring's)
+    assert math.isclose(tension[var["top_wall_tension"]], top, rel_tol=1e-9)
+    assert math.isclose(tension[var["top_effective_tension"]], top, rel_tol=1e-9)
     assert var["top_wall_tension"] == len(tension) - 1           # the last entry: top, T_w
     z = np.asarray(first["/node_elevations"].data)
     node, column = divmod(var["mid_band_crossflow"], 3)

@@ -32,11 +32,14 @@ from std_srvs.srv import SetBool, Trigger
 
 from riser_ros.model import Riser, Simulator, load_config
 from riser_ros.ros.parameters import PARAMETERS
-from test_node_harness import (CONFIG, REPO, STARTUP_TIMEOUT, Client, NodeProcess, diag_values,
-                               new_domain, ros_env, warm_up)
+from test_node_harness import (CONFIG, PLAIN_PARAMS, REPO, STARTUP_TIMEOUT, Client, NodeProcess,
+                               diag_values, new_domain, ros_env, warm_up)
 
 N_EL = 40
-PARAMS = {"solver.n_elements": N_EL, "node.diagnostics_rate": 5.0, "recording.enabled": False}
+#: the riser as a structure (no VIV, whose fatigue life WARNs; no top spring, with which the
+#: 5 m/s band is plausible)
+PARAMS = {**PLAIN_PARAMS, "solver.n_elements": N_EL, "node.diagnostics_rate": 5.0,
+          "recording.enabled": False}
 INPUT_TYPES = {"current": Vector3Stamped, "current_profile": Float64MultiArray,
                "flow_rate": Float64, "top_tension": Float64, "vessel_offset": Vector3Stamped}
 
@@ -145,7 +148,8 @@ def test_inputs_with_an_implausible_static_state_are_rejected_not_reset_into(rig
     key = "rejected implausible_static_state"
     resets = fresh_diag(client, inboxes, 1)["solver resets total"]
     send_until_counted(client, inboxes, pubs["current"], vector(5.0), key)
-    cfg = load_config(CONFIG, overrides=[f"solver.n_elements={N_EL}"])
+    cfg = load_config(CONFIG, overrides=[f"solver.n_elements={N_EL}",
+                                         *(f"{k}={v}" for k, v in PLAIN_PARAMS.items())])
     sim = Simulator(cfg)
     q = 0.999 * sim.riser.critical_flow_speed() * sim.riser.props.inner_area
     send_until_counted(client, inboxes, pubs["flow_rate"], Float64(data=q), key)

@@ -33,7 +33,7 @@ from tick_reference import without_first_tick, without_last_tick
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "config" / "riser.yaml"
-SIM = ["--set", "solver.n_elements=10", "--set", "solver.dt=0.004",
+SIM = ["--set", "viv.enabled=false", "--set", "solver.n_elements=10", "--set", "solver.dt=0.004",
        "--set", "recording.chunk_size=4096", "--duration", "3", "--sample-rate", "25",
        "--current", "0.8,30@1", "--flow", "0.0001@2", "--quiet", "--record", "--json"]
 #: Where the file is cut, as fractions of its data section [-] (None: the complete file).
@@ -147,8 +147,10 @@ def test_repaired_files_hold_exactly_what_was_cut_off(recording: Path, tmp_path:
         assert "\n" not in line and f"{len(expected)} messages" in line
         assert ("nothing lost" in line) == (fraction is None)
         counts.append(len(expected))
-    # grows with the cut, strictly inside the data section (>= 20 chunks, cuts >= 15 % apart)
-    assert counts == sorted(counts) and len(set(counts[:-1])) == len(counts) - 1
+    # grows with the cut, strictly inside the data section (>= 20 chunks, cuts >= 15 % apart);
+    # a cut at the data section's end holds as much as one in its last chunk when that chunk
+    # holds the last tick alone (closed with the file), which a cut run drops as unsure
+    assert counts == sorted(counts) and len(set(counts[:-2])) == len(counts) - 2
     assert counts[-1] == len(file_order(recording))           # the complete file: all of it
 
 

@@ -33,6 +33,7 @@
             <topic>rt/bending_moments</topic>
             <topic>rt/tension</topic>
             <topic>rt/fatigue</topic>
+            <topic>rt/viv_state</topic>
             <topic>rt/node_elevations</topic>
             <topic>rt/riser_marker</topic>
             <topic>rt/diagnostics</topic>
@@ -112,6 +113,7 @@
             <topic>rt/bending_moments</topic>
             <topic>rt/tension</topic>
             <topic>rt/fatigue</topic>
+            <topic>rt/viv_state</topic>
             <topic>rt/node_elevations</topic>
             <topic>rt/riser_marker</topic>
             <topic>rt/diagnostics</topic>

@@ -95,10 +95,10 @@ class RiserNode(Node):
         self._last_reset: tuple[float, int] | None = None
         self._paused = False
         self._input_ns: dict[str, int] = {}
-        self._recording = RecordingControl(self._open_recorder,
-                                           lambda rec: rec.write_elevations(self._now_ns()),
+        self._recording = RecordingControl(self._open_recorder, self._elevations_into,
                                            self._now_ns, self.get_logger())
         self._live: RunRecorder | None = None   # the live view: served as recorded
+        self._live_latched = False              # the live view has the elevations
         self._use_sim_time = bool(self.get_parameter("use_sim_time").value)
 
         # the outputs are published as the CDR bytes the recording stores (one encoding)
@@ -147,11 +147,21 @@ class RiserNode(Node):
         recorded."""
         if self._cfg.live.enabled:
             self._start_live()
-            if self._live is not None:
-                self._live.write_elevations(self._now_ns())
         self._emit(self._pub_elev, self._msg_elev)
         if self._cfg.recording.enabled:
-            self._recording.start_now()
+            self._recording.start_now()        # the elevations into it and the live view
+        elif self._live is not None:
+            self._live.write_elevations(self._now_ns())
+        self._live_latched = True
+
+    def _elevations_into(self, rec) -> None:
+        """The (latched) elevations into a recording that starts and, at its first start, into
+        the live view too, with one time (the live view serves what is recorded; it sends
+        them to every client that subscribes later)."""
+        now = self._now_ns()
+        rec.write_elevations(now)
+        if self._live is not None and not self._live_latched:
+            self._live.write_elevations(now)
 
     # -- state accessed by the parameter bridge -----------------------------------------------
     @property
