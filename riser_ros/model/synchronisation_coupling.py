@@ -27,8 +27,6 @@ mesh-refinement test in test/test_viv_synchronisation.py checks it).
 
 from __future__ import annotations
 
-import math
-import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -36,7 +34,7 @@ import numpy as np
 from .hydrodynamics import vandiver_amplification
 from .synchronisation_model import SynchronisationBank
 from .viv_coefficients import chaplin_amplification
-from .viv_coupling import STEPS_PER_SHEDDING_PERIOD, VivTimeStepWarning, inline_directions
+from .viv_coupling import guard_time_step, inline_directions
 
 if TYPE_CHECKING:
     from .simulator import Simulator
@@ -95,16 +93,8 @@ class SynchronisationCoupling:
         self._check_time_step(self.bank.shedding_period_min)
 
     def _check_time_step(self, t_s: float) -> None:
-        if not math.isfinite(t_s) or self.dt <= t_s / STEPS_PER_SHEDDING_PERIOD * (1 + 1e-9):
-            return
-        f0 = self.bank.coefficients.centre_frequency
-        u_max = self.diameter / (f0 * t_s)
-        msg = (f"solver.dt = {self.dt:.4g} s exceeds 1/{STEPS_PER_SHEDDING_PERIOD} of the "
-               f"nominal shedding period D_o/(f_0 U_max) = {t_s:.4g} s at U_max = "
-               f"{u_max:.3g} m/s; use dt <= {t_s / STEPS_PER_SHEDDING_PERIOD:.3g} s for VIV")
-        if not self.warnings or self.warnings[-1] != msg:
-            self.warnings.append(msg)
-            warnings.warn(msg, VivTimeStepWarning, stacklevel=4)
+        guard_time_step(self.dt, t_s, self.bank.coefficients.centre_frequency, self.diameter,
+                        "nominal shedding period D_o/(f_0 U_max)", "VIV", self.warnings)
 
     def reset(self) -> None:
         """Phases back to their seeded start, statistics and amplification cleared."""

@@ -56,6 +56,23 @@ class VivTimeStepWarning(UserWarning):
     """solver.dt is too coarse for the wake oscillators at the present current."""
 
 
+def guard_time_step(dt: float, period: float, frequency: float, diameter: float,
+                    period_name: str, model: str, messages: list[str]) -> None:
+    """Warn (:class:`VivTimeStepWarning`) and append to ``messages`` (once per distinct
+    message) when ``dt`` [s] exceeds 1/STEPS_PER_SHEDDING_PERIOD of the shortest shedding
+    ``period`` [s] (inf: no current), the period D / (``frequency`` U_max) [-, m]; the text
+    names the period (``period_name``) and the ``model``."""
+    if not math.isfinite(period) or dt <= period / STEPS_PER_SHEDDING_PERIOD * (1 + 1e-9):
+        return
+    u_max = diameter / (frequency * period)
+    msg = (f"solver.dt = {dt:.4g} s exceeds 1/{STEPS_PER_SHEDDING_PERIOD} of the "
+           f"{period_name} = {period:.4g} s at U_max = {u_max:.3g} m/s; use "
+           f"dt <= {period / STEPS_PER_SHEDDING_PERIOD:.3g} s for {model}")
+    if not messages or messages[-1] != msg:
+        messages.append(msg)
+        warnings.warn(msg, VivTimeStepWarning, stacklevel=5)
+
+
 def inline_directions(current: np.ndarray) -> np.ndarray:
     """Unit in-line directions (n, 2) [-] of a nodal current (n, 2) [m/s]: the local current
     direction, or, where the current is zero, that of the speed-weighted mean current (x if
@@ -157,15 +174,9 @@ class VivCoupling:
         self._check_time_step(t_s)
 
     def _check_time_step(self, t_s: float) -> None:
-        if not math.isfinite(t_s) or self.dt <= t_s / STEPS_PER_SHEDDING_PERIOD * (1 + 1e-9):
-            return
-        u_max = self.diameter / (self.cfg.strouhal_number * t_s)
-        msg = (f"solver.dt = {self.dt:.4g} s exceeds 1/{STEPS_PER_SHEDDING_PERIOD} of the "
-               f"shedding period D_o/(St U_max) = {t_s:.4g} s at U_max = {u_max:.3g} m/s; use "
-               f"dt <= {t_s / STEPS_PER_SHEDDING_PERIOD:.3g} s for the wake oscillators")
-        if not self.warnings or self.warnings[-1] != msg:
-            self.warnings.append(msg)
-            warnings.warn(msg, VivTimeStepWarning, stacklevel=4)
+        guard_time_step(self.dt, t_s, self.cfg.strouhal_number, self.diameter,
+                        "shedding period D_o/(St U_max)", "the wake oscillators",
+                        self.warnings)
 
     def reset(self) -> None:
         """Oscillators back to their seeded start, statistics and amplification cleared."""
