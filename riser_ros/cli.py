@@ -243,8 +243,10 @@ def shipped_configs() -> list[Path]:
 
 
 #: The variants ``riser compile`` compiles each config in (the kernel's arguments may differ
-#: with the hooks: each variant goes through the Simulator's own compile path).
-COMPILE_VARIANTS = ((), ("viv.enabled=true",))
+#: with the hooks: each variant goes through the Simulator's own compile path). VIV on, with
+#: its custom coefficients: a named set would refuse a config of another C_D, and the
+#: kernel's arguments do not depend on the coefficients' values.
+COMPILE_VARIANTS = ((), ("viv.enabled=true", "viv.coefficients=custom"))
 
 
 def cmd_compile(args: argparse.Namespace) -> int:
