@@ -44,9 +44,14 @@ run: $(STAMP)
 sim: $(STAMP)
 	$(VENV)/bin/riser sim config/riser.yaml --duration 70 --scenario config/scenario.yaml
 
-# The figures in docs/ (the scenario of `make sim`, analysed), made in a temporary directory.
+# The figures in docs/ (the scenario of `make sim`, analysed), made in a temporary directory,
+# the one-degree-of-freedom VIV figures, and the NDP riser validation (docs/viv_validation.md,
+# about 15 minutes on 2 cores). The blind prediction (docs/viv_blind_prediction.py) is not
+# rerun here: it stays as it was committed.
 docs: $(STAMP)
 	$(PY) docs/make_figures.py
+	$(PY) docs/plot_viv_single_dof.py
+	$(PY) docs/viv_validation.py
 
 bench: $(STAMP)
 	$(PY) bench/bench_solver.py

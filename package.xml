@@ -35,8 +35,9 @@
        (rosdep key python3-numba where the distro has it) -->
   <!-- dask[distributed] (the `riser sweep` engine) and pyarrow (its Parquet table) come from PyPI:
        `pip install "dask[distributed]" pyarrow`; only `riser sweep` needs them -->
-  <!-- foxglove-sdk (the live view's WebSocket server, live.enabled / riser sim --live) comes from
-       PyPI: `pip install foxglove-sdk`; websockets (its tests' client) too: `pip install websockets` -->
+  <!-- foxglove-sdk (the live view's WebSocket server: live.enabled, and the live option of riser
+       sim and riser replay) comes from PyPI: `pip install foxglove-sdk`; websockets (its tests'
+       client) too: `pip install websockets`. (No double hyphen may stand in an XML comment.) -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -2,9 +2,10 @@
 
     python docs/fatigue_table.py [--duration 300] [--transient 60] [--speeds 0.3 0.6 0.9]
 
-Each speed is an offline run of config/riser.yaml (100 elements, the lower 45 % of the length
-in the current, 1000 N top tension) with the wake oscillators on and ``--dt`` (default 0.5 ms,
-below 1/200 of the shedding period at 0.9 m/s), recorded and analysed as
+Each speed is an offline run of config/riser.yaml as it is (100 elements, the lower 45 % of the
+length in the current, 1000 N in still water through the 11.4 kN/m spring, the synchronisation
+model with its default set) at ``--dt`` (default 0.5 ms, below 1/200 of the nominal shedding
+period at 0.9 m/s), recorded and analysed as
 ``riser fatigue`` does: F1 in seawater with cathodic protection, SCF 1, DFF 1, the 8 hot spots
 round the 16 mm structural tube, rainflow over the samples after ``--transient``. The table is
 in docs/physics.md §11.

@@ -51,3 +51,16 @@ def test_launch_file_starts_the_declared_executables():
     node = next(n for n in nodes if _kw(n, "executable").value == "riser_node")
     assert _kw(node, "name").value == "riser_node"
     assert (REPO / "config" / "riser.yaml").read_text().count("riser_node:") == 1
+
+
+def test_package_xml_is_well_formed_and_ament_python():
+    """colcon reads package.xml with catkin_pkg; a file that is not well-formed XML (a double
+    hyphen inside a comment, say) makes colcon build the package as plain Python, without the
+    AMENT_PREFIX_PATH hook ros2 run and launch need. Parsed with catkin_pkg itself (colcon's
+    own parser) and checked for the ament_python build type and the core exec_depends."""
+    from catkin_pkg.package import parse_package
+    pkg = parse_package(REPO / "package.xml")
+    assert pkg.name == "riser_ros"
+    assert [e.content for e in pkg.exports if e.tagname == "build_type"] == ["ament_python"]
+    assert {d.name for d in pkg.exec_depends} >= {"python3-numpy", "python3-scipy",
+                                                    "rclpy", "std_msgs"}
