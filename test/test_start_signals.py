@@ -16,8 +16,9 @@ right status, quietly, and with a complete recording or none.
 
 The sweep: the time of the first step is measured first (riser_node: its first displacements
 at a subscriber; riser sim: its first progress line, printed at sample 0, just before the
-first step), then the instants 0.05 s .. first step + one step in SWEEP_STEPS steps, each
-with SIGINT and with SIGTERM, one process at a time.
+first step), then SWEEP_STEPS instants from 0.05 s to the first step, and last the moment
+the process is seen to have stepped (as measured: a start slower than the calibration's
+still reaches it), each with SIGINT and with SIGTERM, one process at a time.
 """
 
 from __future__ import annotations
@@ -66,25 +67,31 @@ def _start(exe: str, work: Path, cache: Path | None) -> tuple[subprocess.Popen, 
     return proc, domain
 
 
+def _wait_running(exe: str, proc: subprocess.Popen, work: Path, domain: int) -> None:
+    """Until ``proc`` has stepped: riser_node's first displacements at a subscriber, riser
+    sim's first progress line (printed at sample 0, just before the first step)."""
+    if exe == "riser_node":
+        client = Client(domain)
+        try:
+            disp = client.subscribe(Float64MultiArray, "displacements")
+            assert client.spin_until(lambda: len(disp) >= 1, STARTUP_TIMEOUT)
+        finally:
+            client.close()
+        return
+    t0 = time.monotonic()
+    log = work / "stderr.log"
+    while "riser sim [" not in log.read_text():
+        assert proc.poll() is None and time.monotonic() - t0 < STARTUP_TIMEOUT, log.read_text()
+        time.sleep(0.005)
+
+
 def _first_step_time(exe: str, work: Path) -> float:
     """Seconds from the package's first line to the first step (warm cache) [s]."""
     proc, domain = _start(exe, work, None)
     try:
         assert start_up_handler_in_place(proc), (work / "stderr.log").read_text()
         t0 = time.monotonic()
-        if exe == "riser_node":
-            client = Client(domain)
-            try:
-                disp = client.subscribe(Float64MultiArray, "displacements")
-                assert client.spin_until(lambda: len(disp) >= 1, STARTUP_TIMEOUT)
-            finally:
-                client.close()
-        else:
-            log = work / "stderr.log"
-            while "riser sim [" not in log.read_text():
-                assert proc.poll() is None and time.monotonic() - t0 < STARTUP_TIMEOUT, \
-                    log.read_text()
-                time.sleep(0.005)
+        _wait_running(exe, proc, work, domain)
         return time.monotonic() - t0
     finally:
         proc.kill()
@@ -127,7 +134,9 @@ def _kill_compile(cache: Path) -> None:
 def test_a_signal_at_any_moment_of_the_start_ends_it_within_1_s(tmp_path, exe):
     first = _first_step_time(exe, tmp_path / "calibration")
     step = max(first - 0.05, 0.0) / (SWEEP_STEPS - 1)
-    instants = [0.05 + k * step for k in range(SWEEP_STEPS + 1)]   # the last: past it
+    # the last instant: once it has stepped (a start slower than the calibration's would
+    # otherwise take the sweep's end for one more instant of the start)
+    instants = [0.05 + k * step for k in range(SWEEP_STEPS)] + [None]
     cache = tmp_path / "numba_cache"
     cache.mkdir()
     results = []
@@ -136,9 +145,12 @@ def test_a_signal_at_any_moment_of_the_start_ends_it_within_1_s(tmp_path, exe):
             for sig in SIGNALS:
                 cold = (k + SIGNALS.index(sig)) % 2 == 1
                 work = tmp_path / f"{k}_{signal.Signals(sig).name}"
-                proc, _ = _start(exe, work, cache if cold else None)
+                proc, domain = _start(exe, work, cache if cold else None)
                 assert start_up_handler_in_place(proc), (work / "stderr.log").read_text()
-                time.sleep(delay)
+                if delay is None:
+                    _wait_running(exe, proc, work, domain)
+                else:
+                    time.sleep(delay)
                 t_sig = time.monotonic()
                 proc.send_signal(sig)
                 try:
@@ -149,7 +161,8 @@ def test_a_signal_at_any_moment_of_the_start_ends_it_within_1_s(tmp_path, exe):
                         proc.wait()
                 took = time.monotonic() - t_sig
                 log = (work / "stderr.log").read_text()
-                what = (f"{exe} {signal.Signals(sig).name} at {delay:.2f} s "
+                when = "once it stepped" if delay is None else f"at {delay:.2f} s"
+                what = (f"{exe} {signal.Signals(sig).name} {when} "
                         f"({'cold' if cold else 'warm'} cache): status {proc.returncode}, "
                         f"{took:.2f} s\n{log}")
                 results.append((delay, sig, cold, proc.returncode, took))
@@ -160,10 +173,12 @@ def test_a_signal_at_any_moment_of_the_start_ends_it_within_1_s(tmp_path, exe):
                 _check_recordings(work, log)
     finally:
         _kill_compile(cache)
-    # the sweep reached past the start: the last instants found it running (a node that spins
-    # ends with 0; riser sim had begun its recording)
+    # the last instants found it running: a node that spins ends with 0; riser sim had begun
+    # its recording
+    last = [r for r in results if r[0] is None]
     if exe == "riser_node":
-        assert any(r[3] == 0 for r in results), results
+        assert [r[3] for r in last] == [0, 0], results
     else:
-        assert any((tmp_path / f"{len(instants) - 1}_{signal.Signals(s).name}").glob("*/*.mcap")
-                   for s in SIGNALS), results
+        for s in SIGNALS:
+            assert list((tmp_path / f"{len(instants) - 1}_{signal.Signals(s).name}"
+                         ).glob("*/*.mcap")), results
