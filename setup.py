@@ -12,7 +12,7 @@ setup(
     packages=find_packages(exclude=["test", "bench"]),
     # the run format's message definitions, for environments without ROS message packages
     package_data={"riser_ros.recording": ["message_definitions.json"],
-                  "riser_ros.model": ["sn_curves_dnv.csv"]},
+                  "riser_ros.model.fatigue": ["sn_curves_dnv.csv"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

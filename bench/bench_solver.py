@@ -32,7 +32,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a checkout
 from riser_ros.model import Simulator, load_config  # noqa: E402
-from riser_ros.model.banded import BandedLU  # noqa: E402
+from riser_ros.model.solver.banded import BandedLU  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SIZES = (50, 100, 200, 400, 800)
@@ -114,7 +114,7 @@ def split(steps: int, n_el: int = 100) -> dict[str, float]:
     Morison drag and its DOF loads (one pass over the points); the rest of the right-hand side
     B [u; v; a]; the banded solve; the update; the remainder (hooks, the call) by difference."""
     from numba import njit
-    from riser_ros.model.banded_kernel import band3_matvec_add, cholesky_solve_b3
+    from riser_ros.model.solver.banded_kernel import band3_matvec_add, cholesky_solve_b3
 
     sim = make("riser.yaml", [f"solver.n_elements={n_el}"], "compiled")
     whole = statistics.median(interleaved([sim.step], steps, 5)[0]) * 1e6
@@ -208,7 +208,7 @@ def sim_recording(duration: float, repeats: int, overrides) -> tuple[float, floa
     ``overrides``, ``duration`` [s] simulated), timed in alternation from the run's start to
     the recording closed (complete on disk): (median s recorded, median s not, median ratio
     not/recorded, bytes written)."""
-    from riser_ros.model.run import run_simulation
+    from riser_ros.model.runs.run import run_simulation
     from riser_ros.recording.sim_recording import SimRecording
     cfg = load_config(ROOT / "config" / "riser.yaml", list(overrides))
     z = Simulator(cfg).riser.z

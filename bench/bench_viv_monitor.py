@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Cost of the live mode monitor (riser_ros.model.viv_monitor) at the node's output rate.
+"""Cost of the live mode monitor (riser_ros.model.viv.monitor) at the node's output rate.
 
     python bench/bench_viv_monitor.py [--repeats 7] [--elements 100] [--window 10]
 
@@ -22,7 +22,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a checkout
 from riser_ros.model import Simulator, load_config  # noqa: E402
-from riser_ros.model.viv_monitor import VivMonitor  # noqa: E402
+from riser_ros.model.viv.monitor import VivMonitor  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -26,7 +26,7 @@ sys.path.insert(0, str(REPO))
 from riser_ros.analysis import load_dataset  # noqa: E402
 from riser_ros.analysis.fatigue import fatigue_of  # noqa: E402
 from riser_ros.model import load_config  # noqa: E402
-from riser_ros.model.run import run_simulation, summarise  # noqa: E402
+from riser_ros.model.runs.run import run_simulation, summarise  # noqa: E402
 from riser_ros.recording.run_recorder import RunArrays, record_arrays  # noqa: E402
 
 

@@ -25,7 +25,7 @@ def main() -> int:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from riser_ros.model.viv_single_dof import (ElasticCylinders, lower_branch_frequency_ratio,
+    from riser_ros.model.viv.single_dof import (ElasticCylinders, lower_branch_frequency_ratio,
                                                 synchronisation_end)
     ur = np.arange(2.0, 17.01, 0.5)
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)

@@ -48,7 +48,7 @@ COLUMNS = [("dominant CF mode", "crossflow_mode", 1, "{:d}"),
 def still_water_tension(speed: float, tension: float) -> float:
     """T_0 [N] whose static state at ``speed`` [m/s] has the top tension ``tension`` [N]."""
     from riser_ros.model import Riser, load_config
-    from riser_ros.model.statics import geometric_shortening, series_stiffness
+    from riser_ros.model.structure.statics import geometric_shortening, series_stiffness
     cfg = load_config(ROOT / "config" / "riser.yaml", [f"current.speed={speed}"])
     rigid = Riser(cfg.replace(**{"riser.top_spring": 0.0}))
     st = rigid.static_state(top_tension=tension)

@@ -19,7 +19,7 @@ from riser_ros.analysis.inputs import input_statistics, zero_order_hold
 from riser_ros.analysis.spectra import sample_grid, segment_length
 from riser_ros.analysis.transfer import transfer_function
 from riser_ros.model import Config, Riser
-from riser_ros.model.response import dominant_frequency
+from riser_ros.model.runs.response import dominant_frequency
 
 
 def _dataset(cfg: Config, inputs: dict, profiles=(), t_out=None) -> Dataset:

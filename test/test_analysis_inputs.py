@@ -22,7 +22,7 @@ import pytest
 
 from riser_ros.cli import main
 from riser_ros.model import load_config
-from riser_ros.model.run import InputEvent, run_simulation
+from riser_ros.model.runs.run import InputEvent, run_simulation
 from riser_ros.recording.run_recorder import SOURCE_NODE, RunRecorder
 from conftest import PLAIN
 from test_node_harness import CONFIG

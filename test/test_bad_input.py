@@ -14,7 +14,7 @@ from numpy.testing import assert_array_equal
 from riser_ros.model import (ConfigError, CurrentError, DivergenceError, InputError, Simulator,
                              TensionError)
 from riser_ros.model.config import load_config
-from riser_ros.model.input_guard import reason_of
+from riser_ros.model.solver.input_guard import reason_of
 
 
 def divergent_flow(sim: Simulator) -> float:
@@ -169,7 +169,7 @@ def test_contents_heavier_than_the_pipe(delta_flume) -> None:
 def test_a_scenario_current_has_the_same_speed_limit(speed, refused) -> None:
     """A scripted current beyond the 10 m/s every input is held to is refused when the
     scenario is read, not published and rejected later."""
-    from riser_ros.model.schedule import scenario_from_dict
+    from riser_ros.model.runs.schedule import scenario_from_dict
     data = {"current": [{"t": 0.0, "speed": speed}]}
     if not refused:
         assert scenario_from_dict(data).at(0.0)[0] == (speed, 0.0)
@@ -226,8 +226,8 @@ def test_a_finite_but_absurd_state_is_named():
     """Beyond the riser's length, or beyond yield on either side of the wall (the Delta Flume
     wall: A_s = 2.5e-5 m^2, I = 2.988e-10 m^4, D_s = 28 mm by default)."""
     from riser_ros.model import Config
-    from riser_ros.model.effective_tension import LineProperties
-    from riser_ros.model.plausibility import implausibility
+    from riser_ros.model.structure.effective_tension import LineProperties
+    from riser_ros.model.solver.plausibility import implausibility
     p = LineProperties.from_config(Config())
     n = 5
     zeros2, wall = np.zeros((n, 2)), np.full(n, 1000.0)

@@ -19,7 +19,7 @@ from scipy.integrate import quad
 
 from riser_ros.model import Riser, Simulator, load_config, solve_static
 from riser_ros.model.config_fields import ConfigError
-from riser_ros.model.current_field import CurrentField, CurrentQuadrature
+from riser_ros.model.loads.current_field import CurrentField, CurrentQuadrature
 
 from conftest import PLAIN
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from riser_ros.model import elements as el
+from riser_ros.model.structure import elements as el
 
 #: (h [m], coefficient) pairs: element lengths from a field riser to a lab riser.
 CASES = [(0.1312, 29.88), (1.0, 1.0), (7.5, 2.85e7), (0.013, 3.3)]

@@ -149,7 +149,7 @@ def test_a_user_curve_replaces_the_class(tmp_path):
 
 def test_fatigue_keys_are_validated_and_the_structural_diameter_defaults_to_d_o():
     from riser_ros.model import ConfigError
-    from riser_ros.model.effective_tension import LineProperties
+    from riser_ros.model.structure.effective_tension import LineProperties
     assert LineProperties.from_config(Config()).structural_diameter == Config().riser.outer_diameter
     assert LineProperties.from_config(_config()).structural_diameter == D_S
     for key, value, match in (("fatigue.environment", "brine", "air, seawater_cp"),

@@ -1,10 +1,16 @@
-"""The step kernel's Numba cache (riser_ros/model/kernel_cache.py) and the start that never
+"""The step kernel's Numba cache (riser_ros/model/solver/kernel_cache.py) and the start that never
 waits for its compile (Simulator's kernel_compile="background").
 
-- The cache's stamp is the contents of every Numba module of riser_ros/model: new mtimes (a
-  reinstall) keep it, an edit of banded_kernel.py (which run_steps calls, and which Numba's
-  own stamp of step_kernel.py would not see) changes it. Before, ``make run``'s reinstall
-  made every start compile again (the cache was flushed as older than the sources).
+- The cache's stamp is the contents of every Numba module under riser_ros/model and of the
+  package modules they import from: new mtimes (a reinstall) keep it, an edit of
+  banded_kernel.py (which run_steps calls, and which Numba's own stamp of step_kernel.py
+  would not see) changes it, and so does an edit of viv/synchronisation.py or
+  viv/synchronisation_coupling.py, whose row constants the kernel freezes (imported from
+  another subpackage: ``from ..viv.synchronisation import ON``); an edit of a module the
+  kernels do not import leaves it. Before, ``make run``'s reinstall made every start compile
+  again (the cache was flushed as older than the sources).
+- Every Numba module imports kernel_cache before it defines a kernel (the locator must be in
+  place when Numba looks for the cache of its first @njit function).
 - Its directory, named after the sources' digest (every copy of the same sources shares
   it): in NUMBA_CACHE_DIR when set, else the user's cache, else the package's __pycache__,
   else the temporary directory (an installed package can always write one).
@@ -19,6 +25,7 @@ Each check runs in a fresh interpreter (the cache place is chosen once per proce
 
 from __future__ import annotations
 
+import ast
 import json
 import os
 import shutil
@@ -28,6 +35,7 @@ import textwrap
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+MODEL = REPO / "riser_ros" / "model"
 CONFIG = REPO / "config" / "riser.yaml"
 #: test_step_kernel.py's agreement of the two kernels' positions (relative) [-].
 POSITIONS_RTOL = 1e-11
@@ -52,9 +60,9 @@ def _copy_package(tmp: Path) -> Path:
 
 
 DIGEST = """
-    import json
-    from riser_ros.model import kernel_cache as kc
-    print(json.dumps({"sources": [p.rsplit("/", 1)[1] for p in kc.kernel_sources()],
+    import json, os
+    from riser_ros.model.solver import kernel_cache as kc
+    print(json.dumps({"sources": [os.path.relpath(p, kc.MODEL_DIR) for p in kc.kernel_sources()],
                       "digest": kc.sources_digest().hex(), "dir": kc.cache_directory()}))
 """
 
@@ -62,15 +70,54 @@ DIGEST = """
 def test_the_stamp_is_the_contents_of_every_numba_module(tmp_path):
     root = _copy_package(tmp_path)
     first = _python(DIGEST, path=root)
-    assert {"banded_kernel.py", "step_kernel.py"} <= set(first["sources"])
-    assert "kernel_cache.py" not in first["sources"]
+    # the kernels, what they call and the modules whose constants they freeze, by their
+    # paths under riser_ros/model (the imports read from the two kernel modules by hand)
+    assert set(first["sources"]) == {"solver/banded.py", "solver/banded_kernel.py",
+                                     "solver/step_kernel.py", "viv/synchronisation.py",
+                                     "viv/synchronisation_coupling.py"}
     model = root / "riser_ros" / "model"
-    for f in model.glob("*.py"):        # what a reinstall does: every file new, same bytes
+    for f in model.rglob("*.py"):       # what a reinstall does: every file new, same bytes
         os.utime(f, (1.0e9, 1.0e9))
     assert _python(DIGEST, path=root)["digest"] == first["digest"]
-    with (model / "banded_kernel.py").open("a") as fh:
+    with (model / "solver" / "banded_kernel.py").open("a") as fh:
         fh.write("\n# an edit of the banded solves\n")
     assert _python(DIGEST, path=root)["digest"] != first["digest"]
+
+
+def test_the_stamp_follows_the_constants_the_kernel_freezes(tmp_path):
+    """An edit of the synchronisation model's row constants (viv/, imported by
+    solver/step_kernel.py as ``from ..viv.synchronisation import ...``) changes the stamp, as
+    does one of the coupling's rows; one of a module the kernels do not import does not."""
+    root = _copy_package(tmp_path)
+    model = root / "riser_ros" / "model"
+    digests = [_python(DIGEST, path=root)["digest"]]
+    for edited in ("viv/synchronisation.py", "viv/synchronisation_coupling.py"):
+        with (model / edited).open("a") as fh:
+            fh.write("\n# an edit of the rows\n")
+        digests.append(_python(DIGEST, path=root)["digest"])
+    assert len(set(digests)) == 3
+    with (model / "structure" / "modes.py").open("a") as fh:
+        fh.write("\n# not the kernel's\n")
+    assert _python(DIGEST, path=root)["digest"] == digests[-1]
+
+
+def test_every_numba_module_places_the_cache_before_its_kernels():
+    """Each module under riser_ros/model that imports numba imports kernel_cache (``from .
+    import kernel_cache``) above its first @njit function, so the locator is in place
+    (kernel_cache itself names numba only to place the others' cache)."""
+    numba_modules = [p for p in MODEL.rglob("*.py")
+                     if "from numba import" in p.read_text() and p.name != "kernel_cache.py"]
+    assert {p.relative_to(MODEL).as_posix() for p in numba_modules} == {
+        "solver/banded_kernel.py", "solver/step_kernel.py"}
+    for path in numba_modules:
+        tree = ast.parse(path.read_text())
+        cache_line = min(n.lineno for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
+                         and n.level == 1 and any(a.name == "kernel_cache" for a in n.names))
+        kernels = [n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)
+                   and any("njit" in ast.unparse(d) for d in n.decorator_list)]
+        assert kernels, path
+        first = min(d.lineno for n in kernels for d in n.decorator_list)
+        assert cache_line < first, (path, cache_line, first)
 
 
 def test_the_cache_goes_where_the_package_can_write(tmp_path):

@@ -16,7 +16,7 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import Marker
 
 from riser_ros.model import Riser, load_config
-from riser_ros.model.current_field import CurrentField
+from riser_ros.model.loads.current_field import CurrentField
 from test_node_harness import (CONFIG, PLAIN_PARAMS, STARTUP_TIMEOUT, Client, NodeProcess,
                                diag_values, new_domain)
 

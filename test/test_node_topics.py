@@ -17,7 +17,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from visualization_msgs.msg import Marker
 
 from riser_ros.model import load_config, Riser
-from riser_ros.model.current_field import CurrentField
+from riser_ros.model.loads.current_field import CurrentField
 from test_node_harness import (CONFIG, LATCHED, PLAIN_PARAMS, STARTUP_TIMEOUT, Client,
                                NodeProcess, diag_values, new_domain, warm_up)
 

@@ -1,4 +1,4 @@
-"""The step pacing arithmetic (riser_ros.model.pacing), without ROS."""
+"""The step pacing arithmetic (riser_ros.model.runs.pacing), without ROS."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import random
 
 import pytest
 
-from riser_ros.model.pacing import Pacer, steps_per_publish
+from riser_ros.model.runs.pacing import Pacer, steps_per_publish
 
 MS = 1_000_000  # [ns]
 
@@ -138,7 +138,7 @@ def test_steps_not_run_are_overrun_in_real_time_and_owed_when_as_fast():
 def test_a_tick_stops_stepping_once_its_wall_time_is_used():
     """run_within on a fake clock (each step takes 1 ms): at most one slice past the budget,
     every step when they fit, and exceptions pass through."""
-    from riser_ros.model.tick_budget import FIRST_SLICE, run_within
+    from riser_ros.model.runs.tick_budget import FIRST_SLICE, run_within
     clock = [0.0]
     calls = []
 

@@ -22,7 +22,7 @@ import pytest
 import yaml
 
 from riser_ros.model import load_config
-from riser_ros.model.run import parse_event, run_simulation
+from riser_ros.model.runs.run import parse_event, run_simulation
 from riser_ros.recording import is_complete, read_recording, recording_summary
 from riser_ros.recording.recorder_process import RecorderProcess, open_run_recorder
 from riser_ros.recording.run_recorder import RunRecorder

@@ -1,4 +1,4 @@
-"""The scenario schedule arithmetic (riser_ros.model.schedule), without ROS."""
+"""The scenario schedule arithmetic (riser_ros.model.runs.schedule), without ROS."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from riser_ros.model.schedule import Channel, Event, load_scenario, scenario_from_dict
+from riser_ros.model.runs.schedule import Channel, Event, load_scenario, scenario_from_dict
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -20,12 +20,12 @@ from numpy.testing import assert_array_equal
 from fd_reference import FDRiser
 from riser_ros.cli import main
 from riser_ros.model import Simulator
-from riser_ros.model.input_guard import reason_of
-from riser_ros.model.plausibility import implausibility
+from riser_ros.model.solver.input_guard import reason_of
+from riser_ros.model.solver.plausibility import implausibility
 from test_statics import fd_line, stepped_current
 
 N_EL = 100
-#: The rejection reason (riser_ros.model.static_admission.REASON).
+#: The rejection reason (riser_ros.model.solver.static_admission.REASON).
 REASON = "implausible_static_state"
 
 
@@ -63,7 +63,7 @@ def test_the_band_current_limit_is_where_an_independent_fd_model_reaches_yield(
 @pytest.mark.parametrize("factor, plausible", [(0.999, True), (1.001, False)])
 def test_the_limit_is_the_edge_of_plausibility(sim, factor, plausible):
     """Just below the derived limit the static state is plausible and the input accepted;
-    just above, the plausibility check of model/plausibility.py fails and it is refused."""
+    just above, the plausibility check of model/solver/plausibility.py fails and it is refused."""
     c = factor * sim.band_current_limit()
     fresh = Simulator(sim.config)
     if plausible:
@@ -146,11 +146,11 @@ def test_riser_static_and_sim_refuse_an_implausible_configuration(delta_flume, c
     {"current": (1.0, 0.0), "top_tension": 1500.0, "flow_rate": 0.004},
 ])
 def test_the_admission_solves_the_static_state_of_model_statics(sim, inputs):
-    """The admission keeps its factorisations (model/static_admission.py); its static state
-    is model/statics.py's solve_static for the same inputs (to round-off: 1e-11 of the
+    """The admission keeps its factorisations (model/solver/static_admission.py); its static state
+    is model/structure/statics.py's solve_static for the same inputs (to round-off: 1e-11 of the
     largest value), so the two cannot drift apart unnoticed."""
-    from riser_ros.model.current_field import CurrentField
-    from riser_ros.model.statics import solve_static
+    from riser_ros.model.loads.current_field import CurrentField
+    from riser_ros.model.structure.statics import solve_static
     c = sim.config.current
     field = CurrentField.from_input(sim.riser.z, inputs["current"], c.z_min, c.z_max)
     top = inputs.get("top_tension", sim.top_tension)

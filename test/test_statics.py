@@ -19,7 +19,7 @@ from numpy.testing import assert_allclose
 
 from fd_reference import FDLine, FDRiser
 from riser_ros.model import Riser
-from riser_ros.model.outputs import bending_moments
+from riser_ros.model.structure.outputs import bending_moments
 
 
 def uniform_drag(cfg, speed: float) -> float:

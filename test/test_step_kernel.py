@@ -31,7 +31,7 @@ import numpy as np
 import pytest
 
 from riser_ros.model import Simulator, load_config
-from riser_ros.model.banded_kernel import cholesky_solve_b3, factor, lu_solve
+from riser_ros.model.solver.banded_kernel import cholesky_solve_b3, factor, lu_solve
 
 ROOT = Path(__file__).resolve().parent.parent
 EPS = np.finfo(float).eps
@@ -189,7 +189,7 @@ def test_a_hook_without_a_compiled_piece_falls_back_to_numpy(caplog):
     sims = [Simulator(cfg), Simulator(cfg.replace(**{"solver.kernel": "numpy"}))]
     for s in sims:
         s.add_hook(Push())
-    with caplog.at_level("INFO", logger="riser_ros.model.simulator"):
+    with caplog.at_level("INFO", logger="riser_ros.model.solver.simulator"):
         sims[0].step(100)
     sims[1].step(100)
     assert sims[0].kernel == "numpy"

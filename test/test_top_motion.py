@@ -1,4 +1,4 @@
-"""The moving top pin (riser_ros/model/top_motion.py, docs/physics.md §5): a prescribed top
+"""The moving top pin (riser_ros/model/loads/top_motion.py, docs/physics.md §5): a prescribed top
 displacement as an inhomogeneous boundary condition.
 
 Expectations come from closed forms: the static shape of a string under a top offset (straight
@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from riser_ros.model import Config, Simulator
-from riser_ros.model import elements as el
+from riser_ros.model.structure import elements as el
 from riser_ros.model.config_fields import ConfigError
-from riser_ros.model.inputs import InputError
-from riser_ros.model.input_guard import reason_of
-from riser_ros.model.top_motion import OffsetError, top_coupling
+from riser_ros.model.solver.inputs import InputError
+from riser_ros.model.solver.input_guard import reason_of
+from riser_ros.model.loads.top_motion import OffsetError, top_coupling
 
 #: gravity 0 and no pressures: T_e = riser.top_tension all along
 UNIFORM = {"fluid.gravity": 0.0, "solver.n_elements": 40}

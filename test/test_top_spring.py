@@ -1,4 +1,4 @@
-"""The top tensioner spring (``riser.top_spring``; riser_ros.model.statics,
+"""The top tensioner spring (``riser.top_spring``; riser_ros.model.structure.statics,
 .tension_variation; docs/physics.md "Tension that varies").
 
 Closed form: a weightless riser (g = 0, so T_e = T all along) in a current over its whole
@@ -22,7 +22,7 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from riser_ros.model import Simulator, load_config
-from riser_ros.model.statics import geometric_shortening, series_stiffness
+from riser_ros.model.structure.statics import geometric_shortening, series_stiffness
 
 CONFIG = Path(__file__).resolve().parent.parent / "config" / "riser.yaml"
 

@@ -1,4 +1,4 @@
-"""The live mode monitor (riser_ros.model.viv_monitor) on synthetic displacement fields whose
+"""The live mode monitor (riser_ros.model.viv.monitor) on synthetic displacement fields whose
 modes, frequencies and amplitudes are known in closed form.
 
 The field: cross-flow A sin(3 pi z / L) sin(2 pi f t), in-line B sin(6 pi z / L) sin(4 pi f t),
@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from riser_ros.model import Riser, load_config
-from riser_ros.model.response import MIN_SAMPLES
-from riser_ros.model.viv_monitor import COLUMNS, ROWS, VivMonitor
+from riser_ros.model.runs.response import MIN_SAMPLES
+from riser_ros.model.viv.monitor import COLUMNS, ROWS, VivMonitor
 
 from conftest import CONFIG_DIR
 

@@ -26,8 +26,8 @@ import scipy.sparse as sp
 from scipy.integrate import solve_ivp
 from scipy.signal import periodogram
 
-from riser_ros.model.integrator import AlphaParameters, StepOperator
-from riser_ros.model.wake_oscillator import WakeOscillators
+from riser_ros.model.solver.integrator import AlphaParameters, StepOperator
+from riser_ros.model.viv.wake_oscillator import WakeOscillators
 
 ST, CL0, EPS, A_COUPLING, RHO, D, CD = 0.2, 0.3, 0.3, 12.0, 1000.0, 0.028, 1.2
 U = 0.5                                    # [m/s]

@@ -1,4 +1,4 @@
-"""Response statistics (riser_ros.model.response) on synthetic series built from known modes,
+"""Response statistics (riser_ros.model.runs.response) on synthetic series built from known modes,
 amplitudes and frequencies, so every expected value is known in closed form."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from riser_ros.model import Riser, compute_modes, load_config
-from riser_ros.model.response import (MIN_SAMPLES, STILL_RMS_OVER_D, modal_energies,
-                                     split_directions, statistics_window, summarise_response)
+from riser_ros.model.runs.response import (MIN_SAMPLES, STILL_RMS_OVER_D, modal_energies,
+                                           split_directions, statistics_window, summarise_response)
 
 D = 0.028
 DT = 0.01                       # [s] sampling interval

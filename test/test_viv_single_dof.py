@@ -1,4 +1,4 @@
-"""The one-degree-of-freedom VIV harness (riser_ros.model.viv_single_dof): elastically mounted
+"""The one-degree-of-freedom VIV harness (riser_ros.model.viv.single_dof): elastically mounted
 cylinders driven by either wake model, as a documented check of the models (the single-cylinder
 targets of issue 10 are withdrawn: no traceable digitised free-vibration data exists here; the
 models are validated on riser measurements instead, docs/viv_validation.md).
@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from riser_ros.model.synchronisation_model import SynchronisationBank
-from riser_ros.model.viv_coefficients import SynchronisationCoefficients
-from riser_ros.model.viv_single_dof import (ElasticCylinders, lower_branch_frequency_ratio,
+from riser_ros.model.viv.synchronisation import SynchronisationBank
+from riser_ros.model.viv.coefficients import SynchronisationCoefficients
+from riser_ros.model.viv.single_dof import (ElasticCylinders, lower_branch_frequency_ratio,
                                             synchronisation_end)
 UR = np.arange(2.0, 17.01, 1.0)
 MASS_DAMPING = 0.013

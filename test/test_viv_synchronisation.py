@@ -1,5 +1,5 @@
-"""The synchronisation model (riser_ros.model.synchronisation_model, .synchronisation_coupling,
-.viv_coefficients; docs/physics.md §10) against its closed forms and on the riser.
+"""The synchronisation model (riser_ros.model.viv.synchronisation, .synchronisation_coupling,
+.coefficients; docs/physics.md §10) against its closed forms and on the riser.
 
 Closed forms:
 - Lock-in (Adler's equation). A cylinder moved across the current as y = Y sin(2 pi f t) has a
@@ -24,12 +24,12 @@ import pytest
 
 from riser_ros.model import Simulator, load_config
 from riser_ros.model.config_fields import ConfigError
-from riser_ros.model.synchronisation_model import SynchronisationBank, rotation
-from riser_ros.model.viv_coefficients import (SETS, THORSEN2016_CV, SynchronisationCoefficients,
+from riser_ros.model.viv.synchronisation import SynchronisationBank, rotation
+from riser_ros.model.viv.coefficients import (SETS, THORSEN2016_CV, SynchronisationCoefficients,
                                               chaplin_amplification, excitation_at)
 from riser_ros.analysis.viv_response import viv_response_of_run
-from riser_ros.model.run import run_simulation
-from riser_ros.model.viv_single_dof import ElasticCylinders, forced_shedding_frequency
+from riser_ros.model.runs.run import run_simulation
+from riser_ros.model.viv.single_dof import ElasticCylinders, forced_shedding_frequency
 
 CONFIG = Path(__file__).resolve().parent.parent / "config" / "riser.yaml"
 

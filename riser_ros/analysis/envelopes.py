@@ -1,9 +1,9 @@
 """Envelopes over time, node by node, and where and when the extremes occurred.
 
 Displacements split into in-line and cross-flow (relative to one current direction) with
-:func:`riser_ros.model.response.split_directions`, plus the x, y and axial components; bending
+:func:`riser_ros.model.runs.response.split_directions`, plus the x, y and axial components; bending
 moments the same way plus the resultant |M|; the maximum fibre stress from
-:func:`riser_ros.model.outputs.fibre_stress`. RMS values are about the time mean (the dynamic
+:func:`riser_ros.model.structure.outputs.fibre_stress`. RMS values are about the time mean (the dynamic
 part), as in ``riser sim``.
 """
 
@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import Riser
-from ..model.outputs import fibre_stress
-from ..model.response import split_directions
+from ..model.structure.outputs import fibre_stress
+from ..model.runs.response import split_directions
 
 __all__ = ["Envelope", "envelope", "peak", "component_summary", "displacement_components",
            "moment_components", "StressPeak", "stress_peak", "worst_node"]
@@ -104,7 +104,7 @@ def stress_peak(riser: Riser, moments: np.ndarray, wall_tension: np.ndarray,
                 time: np.ndarray, elevation: np.ndarray) -> StressPeak:
     """Maximum fibre stress sigma = T_w / A_s + |M| D_o / (2 I) over samples of moments
     (n_s, n, 2) [N m] and wall tension (n_s, n) [N] at the same times (n_s,) [s], computed in
-    chunks with :func:`riser_ros.model.outputs.fibre_stress` for ``riser``."""
+    chunks with :func:`riser_ros.model.structure.outputs.fibre_stress` for ``riser``."""
     n_s, n = moments.shape[:2]
     if wall_tension.shape != (n_s, n):
         raise ValueError(f"wall tension of shape {wall_tension.shape} for moments "

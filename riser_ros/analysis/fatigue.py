@@ -3,11 +3,11 @@
 From a loaded recording's bending moments (n_s, n_nodes, 2) [N m] and wall tension
 (n_s, n_nodes) [N] (held onto the moment samples; the static wall tension when no tension was
 recorded), :func:`fatigue_of` forms the stress at ``fatigue.circumferential_points`` hot spots
-round the outer fibre of the structural wall (:class:`riser_ros.model.fatigue_monitor.HotSpots`:
+round the outer fibre of the structural wall (:class:`riser_ros.model.fatigue.monitor.HotSpots`:
 wall area A_s = EA/E, second moment I = EI/E, diameter D_s = ``riser.structural_outer_diameter``
 or, when that is negative, ``riser.outer_diameter``), counts each hot spot's cycles by rainflow
 and sums Miner's damage on the configured S-N curve, over the samples after the statistics'
-transient (:func:`riser_ros.model.response.statistics_window`). Damage rate [1/year] = damage /
+transient (:func:`riser_ros.model.runs.response.statistics_window`). Damage rate [1/year] = damage /
 window duration; life [year] = 1 / (DFF x damage rate).
 """
 
@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.config import Config
-from ..model.fatigue import SECONDS_PER_YEAR, life_years, rainflow_cycles
-from ..model.fatigue_monitor import HotSpots, curve_of
-from ..model.response import statistics_window
+from ..model.fatigue.damage import SECONDS_PER_YEAR, life_years, rainflow_cycles
+from ..model.fatigue.monitor import HotSpots, curve_of
+from ..model.runs.response import statistics_window
 from .dataset import Dataset
 
 __all__ = ["FatigueResult", "fatigue_of", "fatigue_of_arrays"]

@@ -5,9 +5,9 @@ at the simulated time they were applied in the run: for offline runs (``riser si
 time itself, for the node the simulated time of the last /clock logged before the input (each
 tick logs /clock with the tick's ROS time, the same log time as its outputs). Every recorded
 output sample is compared with the replayed state at its simulated time, and every recorded
-fatigue update with a :class:`~riser_ros.model.fatigue_monitor.FatigueMonitor` fed the replayed
+fatigue update with a :class:`~riser_ros.model.fatigue.monitor.FatigueMonitor` fed the replayed
 outputs of the recorded ticks (a recording without fatigue updates compares none), and every
-recorded ``viv_state`` update with a :class:`~riser_ros.model.viv_monitor.VivMonitor` fed the
+recorded ``viv_state`` update with a :class:`~riser_ros.model.viv.monitor.VivMonitor` fed the
 replayed displacements of the recorded ticks (none in a recording made before the topic).
 """
 
@@ -19,8 +19,8 @@ import numpy as np
 
 from ..model import Simulator
 from ..model.config import config_from_yaml
-from ..model.fatigue_monitor import FatigueMonitor
-from ..model.viv_monitor import VivMonitor
+from ..model.fatigue.monitor import FatigueMonitor
+from ..model.viv.monitor import VivMonitor
 from ..recording import read_config_text, read_recording, read_run_metadata
 from ..recording import run_format as rf
 from ..recording.cdr import decode_clock, decode_multiarray

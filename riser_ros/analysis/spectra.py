@@ -4,7 +4,7 @@ Welch estimates of the analysis (transfer functions) use Hann windows, half-over
 segments of ``segment_length`` samples (the largest power of two not above a quarter of the
 series, so at least seven segments average out the noise) and a constant detrend. The
 spectral resolution (the bin width) is fs / nperseg [Hz]. Dominant frequencies come from
-:func:`riser_ros.model.response.dominant_frequency`, the one the run summary uses.
+:func:`riser_ros.model.runs.response.dominant_frequency`, the one the run summary uses.
 """
 
 from __future__ import annotations

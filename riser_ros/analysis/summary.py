@@ -3,9 +3,9 @@
 :func:`analyse` turns a :class:`~.dataset.Dataset` into an :class:`Analysis`: the JSON summary
 (``summary``) and the arrays the plots need. Statistics skip the configured start-up transient
 (``analysis.transient`` of the recorded config) by the rule ``riser sim`` uses,
-:func:`riser_ros.model.response.statistics_window` (at most half the record; RMS, dominant
+:func:`riser_ros.model.runs.response.statistics_window` (at most half the record; RMS, dominant
 frequency and mode null when too few samples remain), so both report the same statistics for
-the same run. Those statistics come from :func:`riser_ros.model.response.summarise_response`
+the same run. Those statistics come from :func:`riser_ros.model.runs.response.summarise_response`
 (one call site, :func:`dominant_response`).
 """
 
@@ -17,8 +17,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..model import Riser
-from ..model.response import (MIN_SAMPLES, dominant_frequency, response_modes,
-                              statistics_window, summarise_response)
+from ..model.runs.response import (MIN_SAMPLES, dominant_frequency, response_modes,
+                                   statistics_window, summarise_response)
 from .dataset import Dataset
 from .envelopes import (Envelope, StressPeak, component_summary, displacement_components,
                         envelope, moment_components, stress_peak, worst_node)
@@ -100,9 +100,9 @@ def _window(time: np.ndarray, transient: float, warnings: list[str]) -> tuple[sl
 def dominant_response(xy: np.ndarray, direction: float, grid: SampleGrid, riser: Riser,
                       top_tension: float, flow_rate: float) -> tuple[dict, np.ndarray]:
     """``{"inline"|"crossflow": DirectionSummary dict}`` from
-    :func:`riser_ros.model.response.summarise_response` on the uniform-grid x-y
+    :func:`riser_ros.model.runs.response.summarise_response` on the uniform-grid x-y
     displacements (n_s, n, 2) [m] relative to a current towards ``direction`` [deg from x],
-    with :func:`~riser_ros.model.response.response_modes` of ``riser`` at the mean top
+    with :func:`~riser_ros.model.runs.response.response_modes` of ``riser`` at the mean top
     tension [N] and flow rate [m^3/s]; also the natural frequencies [Hz]."""
     modes = response_modes(riser, top_tension, flow_rate)
     stats = summarise_response(xy, direction, modes, grid.dt, riser.props.outer_diameter, 0.0,

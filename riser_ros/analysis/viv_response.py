@@ -1,8 +1,8 @@
 """VIV response metrics of a run: what the riser tests measured (no ROS).
 
 From nodal displacement and bending-moment series, in-line and cross-flow relative to the mean
-current (:func:`~riser_ros.model.response.split_directions`), after a start-up transient
-(:func:`~riser_ros.model.response.statistics_window`):
+current (:func:`~riser_ros.model.runs.response.split_directions`), after a start-up transient
+(:func:`~riser_ros.model.runs.response.statistics_window`):
 
 - the dominant cross-flow and in-line frequency [Hz]: the peak of the curvature's power
   spectrum summed over the nodes, inside f D / U in [0.05, 0.30] cross-flow and [0.10, 0.60]
@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..model.response import split_directions, statistics_window
+from ..model.runs.response import split_directions, statistics_window
 
 #: f D / U windows [-] of the dominant frequencies, cross-flow and in-line.
 CROSSFLOW_BAND = (0.05, 0.30)
@@ -204,7 +204,7 @@ def viv_response(time: np.ndarray, elevation: np.ndarray, displacement: np.ndarr
 
 
 def viv_response_of_run(config, result) -> VivResponse:
-    """:func:`viv_response` of a :class:`~riser_ros.model.run.RunResult` of a config: the
+    """:func:`viv_response` of a :class:`~riser_ros.model.runs.run.RunResult` of a config: the
     mean current's direction and largest speed, D_o, EI and ``analysis.transient``; the top
     tension is the wall tension at the top node."""
     cur = np.asarray(result.current, float)                   # (n_s, n, 2)

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.config import Config
-from ..model.run import InputEvent, RunResult
-from ..model.simulator import Simulator
+from ..model.runs.run import InputEvent, RunResult
+from ..model.solver.simulator import Simulator
 from ..recording.run_recorder import SOURCE_OFFLINE
 from ..recording.sim_recording import SimRecording
 from ..recording.status import RecorderStatus

@@ -4,13 +4,13 @@
 """
 
 from .config import Config, ConfigError, apply_overrides, dump_yaml, load_config
-from .effective_tension import LineProperties, TensionError
-from .hydrodynamics import CurrentError
-from .load_hook import LoadHook
-from .modes import Modes, compute_modes
-from .riser import DivergenceError, Riser, uniform_tension_frequency
-from .simulator import InputError, NonFiniteStateError, Simulator
-from .statics import StaticState, solve_static
+from .structure.effective_tension import LineProperties, TensionError
+from .loads.hydrodynamics import CurrentError
+from .loads.load_hook import LoadHook
+from .structure.modes import Modes, compute_modes
+from .structure.riser import DivergenceError, Riser, uniform_tension_frequency
+from .solver.simulator import InputError, NonFiniteStateError, Simulator
+from .structure.statics import StaticState, solve_static
 
 __all__ = ["Config", "ConfigError", "apply_overrides", "dump_yaml", "load_config",
            "LineProperties", "TensionError", "CurrentError", "LoadHook", "Modes", "compute_modes",

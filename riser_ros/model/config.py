@@ -31,10 +31,10 @@ import yaml
 
 from .bounded_yaml import load_text, read_text
 from .config_fields import ConfigError, FieldSpec, Section, declare
-from .current_field import INTERPOLATIONS
-from .hydrodynamics import MAX_CURRENT_SPEED
-from .sn_curves import ENVIRONMENTS, dnv_classes
-from .viv_coefficients import (COEFFICIENT_SETS, DRAG_AMPLIFICATIONS, SETS,
+from .loads.current_field import INTERPOLATIONS
+from .loads.hydrodynamics import MAX_CURRENT_SPEED
+from .fatigue.sn_curves import ENVIRONMENTS, dnv_classes
+from .viv.coefficients import (COEFFICIENT_SETS, DRAG_AMPLIFICATIONS, SETS,
                                SynchronisationCoefficients)
 
 NODE_NAME = "riser_node"
@@ -233,7 +233,7 @@ class TopConfig(Section):
 @dataclass(frozen=True)
 class VivConfig(Section):
     """Vortex-induced vibration (docs/physics.md, "VIV"): Thorsen's synchronisation model with
-    a named coefficient set (riser_ros.model.viv_coefficients), or the Facchinetti wake
+    a named coefficient set (riser_ros.model.viv.coefficients), or the Facchinetti wake
     oscillator."""
 
     SECTION = "viv"
@@ -427,7 +427,7 @@ class AnalysisConfig(Section):
 @dataclass(frozen=True)
 class FatigueConfig(Section):
     """Fatigue: hot-spot stress round the structural wall, rainflow counting and Miner's sum
-    on an S-N curve (riser_ros.model.fatigue)."""
+    on an S-N curve (riser_ros.model.fatigue.damage)."""
 
     SECTION = "fatigue"
     circumferential_points: int = declare(8, "-", "hot spots evenly round the circumference",

@@ -14,7 +14,7 @@ import re
 from dataclasses import Field, dataclass, field, fields
 from typing import Any, ClassVar, Iterable
 
-from .inputs import finite_number
+from .solver.inputs import finite_number
 
 #: Key of the :class:`FieldSpec` in a dataclass field's metadata.
 SPEC = "riser_ros.spec"

@@ -14,7 +14,7 @@ recording replays with the decisions the node took. An input is a tuple of messa
 A bad input raises :class:`RejectedInput` (a layout that is not K x 3) or the core's error
 (non-finite values, a current beyond the speed limit, divergence, slack tension, an offset
 beyond ``top.max_offset``); each maps
-to a reason of :data:`riser_ros.model.input_guard.REASONS` by ``reason_of``.
+to a reason of :data:`riser_ros.model.solver.input_guard.REASONS` by ``reason_of``.
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from ..model.current_field import CurrentField
-from ..model.inputs import finite_number
+from ..model.loads.current_field import CurrentField
+from ..model.solver.inputs import finite_number
 from .cdr import decode_float64, decode_multiarray, decode_vector3_stamped
 
 __all__ = ["RejectedInput", "INPUT_TOPICS", "current_vector", "current_profile",

@@ -23,7 +23,7 @@ import numpy as np
 
 from .. import __version__
 from ..model.config import Config, dump_yaml
-from ..model.fatigue_monitor import FatigueMonitor
+from ..model.fatigue.monitor import FatigueMonitor
 from . import run_format as rf
 from .cdr import encode_clock, encode_float64, encode_vector3_stamped
 from .output_messages import OutputEncoder
@@ -182,7 +182,7 @@ class RunRecorder:
         [ns], default the log time), as the node publishes them, and, when ``sim_time_ns``
         [ns] is given, the /clock sample of the tick first; then the fatigue update (n, 3)
         (rate [1/year], damage [-], angle [deg]) when the tick made one, and the VIV state
-        (2, 4) (:meth:`~riser_ros.model.viv_monitor.VivState.as_array`) when it made one."""
+        (2, 4) (:meth:`~riser_ros.model.viv.monitor.VivState.as_array`) when it made one."""
         stamp = log_time_ns if stamp_ns is None else stamp_ns
         return self.write_encoded(log_time_ns, self._encoder.encode(
             displacement, moments, effective, wall, stamp, marker_scale, sim_time_ns, fatigue,

@@ -1,9 +1,9 @@
 """The recording of a ``riser sim`` run: run_simulation's sample and event hooks to a recorder.
 
-The samples are already held by the run's :class:`~riser_ros.model.run.RunResult`; they are
+The samples are already held by the run's :class:`~riser_ros.model.runs.run.RunResult`; they are
 handed to the recorder in blocks of :data:`BLOCK` (and before every input event, and at the
 end). With ``viv.monitor_enabled`` the live mode monitor
-(:class:`~riser_ros.model.viv_monitor.VivMonitor`, cheap) runs here on every sample and its
+(:class:`~riser_ros.model.viv.monitor.VivMonitor`, cheap) runs here on every sample and its
 updates go with their samples. With ``recording.writer: process`` the encoding and writing happen in the recorder's own
 process; ``auto`` keeps them in a writer thread here (see
 :mod:`.recorder_process`).
@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.config import Config
-from ..model.run import InputEvent, RunResult
-from ..model.simulator import Simulator
-from ..model.viv_monitor import VivMonitor
+from ..model.runs.run import InputEvent, RunResult
+from ..model.solver.simulator import Simulator
+from ..model.viv.monitor import VivMonitor
 from .recorder_process import RecorderProcess, open_run_recorder
 from .run_recorder import RunRecorder, run_name, stamp_ns
 from .status import RecorderStatus

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from ..model.viv_monitor import ROWS
+from ..model.viv.monitor import ROWS
 
 STATUS_NAME = "riser_node: solver"
 HARDWARE_ID = "riser_ros"
@@ -152,7 +152,7 @@ def _warn(level: bytes, text: str, why: str) -> tuple[bytes, str]:
 
 def add_fatigue(values: dict, level: bytes, text: str, state, elevation: np.ndarray,
                 warn_life_years: float) -> tuple[bytes, str]:
-    """Add the worst node's fatigue (a :class:`~riser_ros.model.fatigue_monitor.FatigueState`)
+    """Add the worst node's fatigue (a :class:`~riser_ros.model.fatigue.monitor.FatigueState`)
     to ``values``; WARN (unless already ERROR) when its life [year] is below warn_life_years.
     Returns the level and the summary text."""
     j = state.worst_node
@@ -169,7 +169,7 @@ def add_fatigue(values: dict, level: bytes, text: str, state, elevation: np.ndar
 
 
 def add_viv(values: dict, state) -> None:
-    """Add the mode monitor's last update (a :class:`~riser_ros.model.viv_monitor.VivState`)
+    """Add the mode monitor's last update (a :class:`~riser_ros.model.viv.monitor.VivState`)
     to ``values``: per direction the dominant mode, its frequency [Hz], the largest RMS A/D
     and that node's elevation [m]; and the simulated time the window spans [s]."""
     for name in ROWS:

@@ -8,7 +8,7 @@ columns), ``data_offset`` 0, so a consumer reshapes without knowing the code.
 
 Inputs are checked by :mod:`riser_ros.recording.inputs` (the path replay takes too) before
 they reach the solver: a bad one raises :class:`RejectedInput` carrying a short ``reason``
-(one of :data:`~riser_ros.model.input_guard.REASONS`).
+(one of :data:`~riser_ros.model.solver.input_guard.REASONS`).
 """
 
 from __future__ import annotations

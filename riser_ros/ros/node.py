@@ -4,10 +4,10 @@
 
 The node translates messages and time; the physics is in :mod:`riser_ros.model`. A timer at
 ``node.publish_rate`` advances the simulator in whole ``solver.dt`` steps (see
-:mod:`riser_ros.model.pacing`) and publishes displacements, bending moments, tension and a marker;
+:mod:`riser_ros.model.runs.pacing`) and publishes displacements, bending moments, tension and a marker;
 /diagnostics reports the solver health; /clock carries the simulated time unless the node itself
 runs on ``use_sim_time``. Inputs are validated (:mod:`riser_ros.ros.messages`,
-:mod:`riser_ros.model.input_guard`): a bad message is rejected, logged and counted, and the last good
+:mod:`riser_ros.model.solver.input_guard`): a bad message is rejected, logged and counted, and the last good
 input stays. Runtime parameter changes are validated before and applied after they are set
 (:mod:`riser_ros.ros.node_parameters`).
 """
@@ -34,13 +34,13 @@ from std_srvs.srv import SetBool, Trigger
 
 from ..model import NonFiniteStateError, Simulator
 from ..model.config import NODE_NAME
-from ..model.fatigue_monitor import FatigueMonitor, FatigueState
-from ..model.hydrodynamics import configured_current
-from ..model.input_guard import RejectionCounter, guarded
-from ..model.pacing import Pacer
-from ..model.plausibility import implausibility
-from ..model.tick_budget import run_within
-from ..model.viv_monitor import VivMonitor, VivState
+from ..model.fatigue.monitor import FatigueMonitor, FatigueState
+from ..model.loads.hydrodynamics import configured_current
+from ..model.solver.input_guard import RejectionCounter, guarded
+from ..model.runs.pacing import Pacer
+from ..model.solver.plausibility import implausibility
+from ..model.runs.tick_budget import run_within
+from ..model.viv.monitor import VivMonitor, VivState
 from ..recording.output_messages import OutputEncoder
 from ..recording.recorder_process import NODE_MAX_UNSENT, open_run_recorder
 from ..recording.run_recorder import SOURCE_NODE, RunRecorder, run_name

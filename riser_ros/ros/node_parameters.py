@@ -18,7 +18,7 @@ from rclpy.parameter import Parameter
 from .callback_faults import CallbackFaults, describe
 
 from ..model.config import Config, unknown_key
-from ..model.hydrodynamics import configured_current
+from ..model.loads.hydrodynamics import configured_current
 from .parameters import (CURRENT_KEYS, MarkerConfig, config_from_values, declarations,
                          marker_from_values, plain_value)
 

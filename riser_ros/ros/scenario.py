@@ -4,7 +4,7 @@
 
 At the schedule's ``rate`` [Hz] it publishes ``current`` (geometry_msgs/Vector3Stamped, x and y
 [m/s]), ``flow_rate`` (std_msgs/Float64 [m^3/s]) and ``vessel_offset`` (geometry_msgs/
-Vector3Stamped, x and y [m]) from :mod:`riser_ros.model.schedule`, timed from
+Vector3Stamped, x and y [m]) from :mod:`riser_ros.model.runs.schedule`, timed from
 its first tick on the node's clock (so with ``use_sim_time`` the schedule runs in simulated
 time), then holds the last values, or loops with ``loop: true``.
 Parameters: ``scenario_file`` (default: the installed share/riser_ros/config/scenario.yaml),
@@ -23,7 +23,7 @@ from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
-from ..model.schedule import Scenario, load_scenario
+from ..model.runs.schedule import Scenario, load_scenario
 from . import shutdown
 from .security import quiet_teardown, security_failure
 from .interface import INPUT_QOS
@@ -42,7 +42,7 @@ def default_scenario_file() -> str:
 
 
 class ScenarioNode(Node):
-    """Publishes a :class:`~riser_ros.model.schedule.Scenario` on ``current`` and ``flow_rate``."""
+    """Publishes a :class:`~riser_ros.model.runs.schedule.Scenario` on ``current`` and ``flow_rate``."""
 
     def __init__(self) -> None:
         super().__init__("riser_scenario")

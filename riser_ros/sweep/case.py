@@ -2,10 +2,10 @@
 
 :func:`run_case` is what a Dask worker executes (and what ``--workers 1`` or a bare loop
 executes in the same way): it rebuilds the case's :class:`~riser_ros.model.config.Config`
-from its plain-dict form, runs :func:`~riser_ros.model.run.run_simulation` from the static
+from its plain-dict form, runs :func:`~riser_ros.model.runs.run.run_simulation` from the static
 state for the sweep's duration with no input events (the case's current, flow and tension
 are its config), and returns a :class:`CaseResult` dict: the ``riser sim --json`` summary
-(:func:`~riser_ros.model.run.summarise`), the fatigue damage per node and hot spot
+(:func:`~riser_ros.model.runs.run.summarise`), the fatigue damage per node and hot spot
 (:func:`~riser_ros.analysis.fatigue.fatigue_of_arrays`, the same count as ``riser fatigue``
 on the case's recording), with VIV on its VIV response metrics
 (:func:`~riser_ros.analysis.viv_response.viv_response_of_run`), and, with a recording
@@ -25,7 +25,7 @@ import numpy as np
 
 from ..analysis.viv_response import viv_response_of_run
 from ..model.config import from_dict
-from ..model.run import RunResult, run_simulation, summarise
+from ..model.runs.run import RunResult, run_simulation, summarise
 
 __all__ = ["run_case", "TIMING_KEYS", "case_task"]
 

@@ -1,0 +1,3 @@
+"""Vortex-induced vibration: Thorsen's synchronisation model and its coefficient sets, the
+Facchinetti wake oscillator, their couplings to the riser, the one-degree-of-freedom harness
+and the live mode monitor."""
