@@ -62,6 +62,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))                     # run from a checkout
 sys.path.insert(0, str(ROOT / "bench"))
 from bench_solver import PlainHHT, interleaved  # noqa: E402
+
 from riser_ros.model import Simulator, load_config
 from riser_ros.model.loads import hydrodynamics as hyd
 from riser_ros.model.loads.current_field import CurrentQuadrature  # noqa: E402

@@ -114,6 +114,7 @@ def split(steps: int, n_el: int = 100) -> dict[str, float]:
     Morison drag and its DOF loads (one pass over the points); the rest of the right-hand side
     B [u; v; a]; the banded solve; the update; the remainder (hooks, the call) by difference."""
     from numba import njit
+
     from riser_ros.model.solver.banded_kernel import band3_matvec_add, cholesky_solve_b3
 
     sim = make("riser.yaml", [f"solver.n_elements={n_el}"], "compiled")

@@ -33,10 +33,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .model import ConfigError, NonFiniteStateError, Riser, Simulator, load_config
+from .model import (ConfigError, InputEvent, NonFiniteStateError, Riser, RunResult, Simulator,
+                    load_config, parse_event, run_simulation, summarise)
 from .model.config import LiveConfig
-from .model.runs.run import InputEvent, RunResult, parse_event, run_simulation, summarise
-from .model.runs.run_size import MAX_CASES, MAX_SAMPLE_BYTES, MAX_STEPS, check_run_size
+from .model.runs import MAX_CASES, MAX_SAMPLE_BYTES, MAX_STEPS, check_run_size
 
 #: The declared live.* defaults (riser replay --live's --host and --port).
 _LIVE = LiveConfig()
@@ -111,7 +111,7 @@ def _sim_progress(duration: float, enabled: bool):
 def scenario_events(path: Path, duration: float) -> list[InputEvent]:
     """The input events a node would see from ``riser_scenario`` playing ``path``: the
     schedule sampled at its publish rate, each change a step (as the published messages)."""
-    from .model.runs.schedule import load_scenario
+    from .model.runs import load_scenario
     sc = load_scenario(path)
     events: list[InputEvent] = []
     last_c = last_q = last_o = None
@@ -251,6 +251,7 @@ COMPILE_VARIANTS = ((), ("viv.enabled=true", "viv.coefficients=custom"))
 
 def cmd_compile(args: argparse.Namespace) -> int:
     import time
+
     from .model.solver.kernel_cache import cache_directory
     configs = list(args.config) or shipped_configs()
     if not configs:

@@ -12,8 +12,8 @@ from scipy import signal
 
 from riser_ros.analysis.compare import differences
 from riser_ros.analysis.dataset import Dataset, Recovery, Series
-from riser_ros.analysis.envelopes import (component_summary, displacement_components,
-                                          envelope, stress_peak)
+from riser_ros.analysis.envelopes import (component_summary, displacement_components, envelope,
+                                          stress_peak)
 from riser_ros.analysis.export import csv_columns
 from riser_ros.analysis.inputs import input_statistics, zero_order_hold
 from riser_ros.analysis.spectra import sample_grid, segment_length

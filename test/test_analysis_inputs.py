@@ -19,13 +19,13 @@ import json
 
 import numpy as np
 import pytest
+from conftest import PLAIN
+from test_node_harness import CONFIG
 
 from riser_ros.cli import main
 from riser_ros.model import load_config
 from riser_ros.model.runs.run import InputEvent, run_simulation
 from riser_ros.recording.run_recorder import SOURCE_NODE, RunRecorder
-from conftest import PLAIN
-from test_node_harness import CONFIG
 
 T0 = 1_700_000_000_000_000_000     # the node's ROS time at its start [ns]
 N_EL = 20

@@ -226,8 +226,8 @@ def test_a_finite_but_absurd_state_is_named():
     """Beyond the riser's length, or beyond yield on either side of the wall (the Delta Flume
     wall: A_s = 2.5e-5 m^2, I = 2.988e-10 m^4, D_s = 28 mm by default)."""
     from riser_ros.model import Config
-    from riser_ros.model.structure.effective_tension import LineProperties
     from riser_ros.model.solver.plausibility import implausibility
+    from riser_ros.model.structure.effective_tension import LineProperties
     p = LineProperties.from_config(Config())
     n = 5
     zeros2, wall = np.zeros((n, 2)), np.full(n, 1000.0)

@@ -14,14 +14,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import PLAIN
 from numpy.testing import assert_allclose
 from scipy.integrate import quad
 
 from riser_ros.model import Riser, Simulator, load_config, solve_static
 from riser_ros.model.config_fields import ConfigError
 from riser_ros.model.loads.current_field import CurrentField, CurrentQuadrature
-
-from conftest import PLAIN
 
 CONFIG = Path(__file__).resolve().parent.parent / "config" / "riser.yaml"
 L = 13.12

@@ -9,18 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from riser_ros.model.fatigue.damage import (
-                                            SECONDS_PER_YEAR,
-                                            StreamingDamage,
-                                            StreamingRainflow,
-                                            dirlik_damage_rate,
-                                            dirlik_damage_rate_of_record,
-                                            hot_spot_damage,
-                                            life_years,
-                                            rainflow_cycles,
-                                            rainflow_damage,
-                                            spectral_moments,
-                                            )
+from riser_ros.model.fatigue.damage import (SECONDS_PER_YEAR, StreamingDamage, StreamingRainflow,
+                                            dirlik_damage_rate, dirlik_damage_rate_of_record,
+                                            hot_spot_damage, life_years, rainflow_cycles,
+                                            rainflow_damage, spectral_moments)
 from riser_ros.model.fatigue.monitor import HotSpots
 from riser_ros.model.fatigue.sn_curves import SNCurve, dnv_classes, dnv_curve, user_curve
 

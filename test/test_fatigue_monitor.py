@@ -12,10 +12,10 @@ import pytest
 import rainflow
 
 from riser_ros.model import Config
-from riser_ros.model.structure.effective_tension import LineProperties
 from riser_ros.model.fatigue.damage import SECONDS_PER_YEAR
 from riser_ros.model.fatigue.monitor import FatigueMonitor
 from riser_ros.model.runs.run import run_simulation
+from riser_ros.model.structure.effective_tension import LineProperties
 
 F1_CP = {"m1": 3.0, "log_a1": 11.299, "m2": 5.0, "log_a2": 14.832, "n_switch": 1e6}
 RATE = 50.0  # [Hz] output samples

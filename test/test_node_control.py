@@ -13,12 +13,12 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
+from test_node_harness import (CONFIG, PLAIN_PARAMS, STARTUP_TIMEOUT, Client, NodeProcess,
+                               diag_values, new_domain)
 from visualization_msgs.msg import Marker
 
 from riser_ros.model import Riser, load_config
 from riser_ros.model.loads.current_field import CurrentField
-from test_node_harness import (CONFIG, PLAIN_PARAMS, STARTUP_TIMEOUT, Client, NodeProcess,
-                               diag_values, new_domain)
 
 N_EL = 40
 PARAMS = {**PLAIN_PARAMS, "solver.n_elements": N_EL, "node.realtime_factor": 4.0,

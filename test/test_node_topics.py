@@ -10,16 +10,16 @@ import math
 
 import numpy as np
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import SetBool
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from test_node_harness import (CONFIG, LATCHED, PLAIN_PARAMS, STARTUP_TIMEOUT, Client, NodeProcess,
+                               diag_values, new_domain, warm_up)
 from visualization_msgs.msg import Marker
 
-from riser_ros.model import load_config, Riser
+from riser_ros.model import Riser, load_config
 from riser_ros.model.loads.current_field import CurrentField
-from test_node_harness import (CONFIG, LATCHED, PLAIN_PARAMS, STARTUP_TIMEOUT, Client,
-                               NodeProcess, diag_values, new_domain, warm_up)
 
 N_EL = 40
 RTF = 4.0

@@ -17,11 +17,11 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from riser_ros.ros import messages as m
-from riser_ros.ros.diagnostics import StepTimer, level_of
-from riser_ros.model.solver.input_guard import REASONS, RejectionCounter, guarded, reason_of
 from riser_ros.model import Config, ConfigError, DivergenceError, TensionError
 from riser_ros.model.config_fields import check_value, key_table
+from riser_ros.model.solver.input_guard import REASONS, RejectionCounter, guarded, reason_of
+from riser_ros.ros import messages as m
+from riser_ros.ros.diagnostics import StepTimer, level_of
 from riser_ros.ros.parameters import (NODE_ONLY, PARAMETERS, RUNTIME_KEYS, declarations,
                                       marker_from_values, plain_value)
 

@@ -15,14 +15,14 @@ import math
 
 import numpy as np
 import pytest
-from numpy.testing import assert_array_equal
-
 from fd_reference import FDRiser
+from numpy.testing import assert_array_equal
+from test_statics import fd_line, stepped_current
+
 from riser_ros.cli import main
 from riser_ros.model import Simulator
 from riser_ros.model.solver.input_guard import reason_of
 from riser_ros.model.solver.plausibility import implausibility
-from test_statics import fd_line, stepped_current
 
 N_EL = 100
 #: The rejection reason (riser_ros.model.solver.static_admission.REASON).

@@ -15,9 +15,9 @@ import math
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
+from fd_reference import FDLine, FDRiser
 from numpy.testing import assert_allclose
 
-from fd_reference import FDLine, FDRiser
 from riser_ros.model import Riser
 from riser_ros.model.structure.outputs import bending_moments
 

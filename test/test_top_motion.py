@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from riser_ros.model import Config, Simulator
-from riser_ros.model.structure import elements as el
 from riser_ros.model.config_fields import ConfigError
-from riser_ros.model.solver.inputs import InputError
-from riser_ros.model.solver.input_guard import reason_of
 from riser_ros.model.loads.top_motion import OffsetError, top_coupling
+from riser_ros.model.solver.input_guard import reason_of
+from riser_ros.model.solver.inputs import InputError
+from riser_ros.model.structure import elements as el
 
 #: gravity 0 and no pressures: T_e = riser.top_tension all along
 UNIFORM = {"fluid.gravity": 0.0, "solver.n_elements": 40}
@@ -229,8 +229,9 @@ def test_sim_records_the_vessel_offset_and_replay_and_analyze_use_it(tmp_path, c
     function from the top motion (its input peak within one bin of the motion's frequency,
     coherent: the response is linear in X) and the top-motion statistics."""
     import json
-    from riser_ros.cli import main
+
     from riser_ros.analysis.dataset import load_dataset
+    from riser_ros.cli import main
     cfg = Config().replace(**{"fluid.gravity": 0.0, "solver.n_elements": 20})
     f1 = _natural(cfg, 1) / (2 * math.pi)
     argv = ["sim", "--set", "solver.n_elements=20", "--set", "solver.dt=0.002",

@@ -14,12 +14,11 @@ import math
 
 import numpy as np
 import pytest
+from conftest import CONFIG_DIR
 
 from riser_ros.model import Riser, load_config
 from riser_ros.model.runs.response import MIN_SAMPLES
 from riser_ros.model.viv.monitor import COLUMNS, ROWS, VivMonitor
-
-from conftest import CONFIG_DIR
 
 N_EL = 60
 RATE = 50.0                    # [Hz] output samples (node.publish_rate of config/riser.yaml)

@@ -21,7 +21,7 @@ from riser_ros.model import Simulator, compute_modes, load_config
 from riser_ros.model.loads.hydrodynamics import vandiver_amplification
 from riser_ros.model.runs.response import summarise_response
 from riser_ros.model.structure.statics import solve_static
-from riser_ros.model.viv.wake_coupling import VivTimeStepWarning
+from riser_ros.model.viv.time_step import VivTimeStepWarning
 
 CONFIG = Path(__file__).resolve().parent.parent / "config" / "riser.yaml"
 D, ST = 0.028, 0.2

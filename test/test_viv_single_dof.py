@@ -25,10 +25,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from riser_ros.model.viv.synchronisation import SynchronisationBank
 from riser_ros.model.viv.coefficients import SynchronisationCoefficients
 from riser_ros.model.viv.single_dof import (ElasticCylinders, lower_branch_frequency_ratio,
                                             synchronisation_end)
+from riser_ros.model.viv.synchronisation import SynchronisationBank
+
 UR = np.arange(2.0, 17.01, 1.0)
 MASS_DAMPING = 0.013
 ST = 0.2

@@ -22,14 +22,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from riser_ros.analysis.viv_response import viv_response_of_run
 from riser_ros.model import Simulator, load_config
 from riser_ros.model.config_fields import ConfigError
-from riser_ros.model.viv.synchronisation import SynchronisationBank, rotation
+from riser_ros.model.runs.run import run_simulation
 from riser_ros.model.viv.coefficients import (SETS, THORSEN2016_CV, SynchronisationCoefficients,
                                               chaplin_amplification, excitation_at)
-from riser_ros.analysis.viv_response import viv_response_of_run
-from riser_ros.model.runs.run import run_simulation
 from riser_ros.model.viv.single_dof import ElasticCylinders, forced_shedding_frequency
+from riser_ros.model.viv.synchronisation import SynchronisationBank, rotation
 
 CONFIG = Path(__file__).resolve().parent.parent / "config" / "riser.yaml"
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import Riser
-from ..model.structure.outputs import fibre_stress
-from ..model.runs.response import split_directions
+from ..model.runs import split_directions
+from ..model.structure import fibre_stress
 
 __all__ = ["Envelope", "envelope", "peak", "component_summary", "displacement_components",
            "moment_components", "StressPeak", "stress_peak", "worst_node"]

@@ -19,9 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.config import Config
-from ..model.fatigue.damage import SECONDS_PER_YEAR, life_years, rainflow_cycles
-from ..model.fatigue.monitor import HotSpots, curve_of
-from ..model.runs.response import statistics_window
+from ..model.fatigue import SECONDS_PER_YEAR, HotSpots, curve_of, life_years, rainflow_cycles
+from ..model.runs import statistics_window
 from .dataset import Dataset
 
 __all__ = ["FatigueResult", "fatigue_of", "fatigue_of_arrays"]

@@ -22,7 +22,7 @@ from collections.abc import Iterable
 from typing import Any
 
 from ..model import Config, Simulator
-from ..model.solver.input_guard import reason_of
+from ..model.solver import reason_of
 from ..recording.inputs import apply_input
 
 __all__ = ["admit_inputs"]

@@ -19,8 +19,8 @@ import numpy as np
 
 from ..model import Simulator
 from ..model.config import config_from_yaml
-from ..model.fatigue.monitor import FatigueMonitor
-from ..model.viv.monitor import VivMonitor
+from ..model.fatigue import FatigueMonitor
+from ..model.viv import VivMonitor
 from ..recording import read_config_text, read_recording, read_run_metadata
 from ..recording import run_format as rf
 from ..recording.cdr import decode_clock, decode_multiarray

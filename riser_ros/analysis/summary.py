@@ -17,11 +17,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..model import Riser
-from ..model.runs.response import (MIN_SAMPLES, dominant_frequency, response_modes,
-                                   statistics_window, summarise_response)
+from ..model.runs import (MIN_SAMPLES, dominant_frequency, response_modes, statistics_window,
+                          summarise_response)
 from .dataset import Dataset
-from .envelopes import (Envelope, StressPeak, component_summary, displacement_components,
-                        envelope, moment_components, stress_peak, worst_node)
+from .envelopes import (Envelope, StressPeak, component_summary, displacement_components, envelope,
+                        moment_components, stress_peak, worst_node)
 from .fatigue import FatigueResult, fatigue_of
 from .inputs import input_on, input_statistics, mean_current_direction
 from .spectra import SampleGrid, on_grid, sample_grid, spectrogram

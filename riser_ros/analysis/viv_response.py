@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..model.runs.response import split_directions, statistics_window
+from ..model.runs import split_directions, statistics_window
 
 #: f D / U windows [-] of the dominant frequencies, cross-flow and in-line.
 CROSSFLOW_BAND = (0.05, 0.30)

@@ -12,9 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model import InputEvent, RunResult, Simulator
 from ..model.config import Config
-from ..model.runs.run import InputEvent, RunResult
-from ..model.solver.simulator import Simulator
 from ..recording.run_recorder import SOURCE_OFFLINE
 from ..recording.sim_recording import SimRecording
 from ..recording.status import RecorderStatus

@@ -1,18 +1,24 @@
 """The riser solver core: numpy and scipy only, no ROS.
 
+The configuration (config.py, its field declarations in config_fields.py, the bounded YAML
+reader) is at this level; the physics in one subpackage per concept: structure/, loads/,
+viv/, fatigue/, solver/ (the Simulator) and runs/ (offline runs, schedules, pacing).
+
 >>> from riser_ros.model import load_config, Riser, Simulator
 """
 
 from .config import Config, ConfigError, apply_overrides, dump_yaml, load_config
-from .structure.effective_tension import LineProperties, TensionError
 from .loads.hydrodynamics import CurrentError
 from .loads.load_hook import LoadHook
-from .structure.modes import Modes, compute_modes
-from .structure.riser import DivergenceError, Riser, uniform_tension_frequency
-from .solver.simulator import InputError, NonFiniteStateError, Simulator
-from .structure.statics import StaticState, solve_static
+from .runs.run import InputEvent, RunResult, parse_event, run_simulation, summarise
+from .solver.inputs import InputError
+from .solver.simulator import NonFiniteStateError, Simulator
+from .structure.effective_tension import TensionError
+from .structure.modes import compute_modes
+from .structure.riser import DivergenceError, Riser
+from .structure.statics import solve_static
 
-__all__ = ["Config", "ConfigError", "apply_overrides", "dump_yaml", "load_config",
-           "LineProperties", "TensionError", "CurrentError", "LoadHook", "Modes", "compute_modes",
-           "DivergenceError", "Riser", "uniform_tension_frequency", "InputError",
-           "NonFiniteStateError", "Simulator", "StaticState", "solve_static"]
+__all__ = ["Config", "ConfigError", "apply_overrides", "dump_yaml", "load_config", "CurrentError",
+           "LoadHook", "InputEvent", "RunResult", "parse_event", "run_simulation", "summarise",
+           "InputError", "NonFiniteStateError", "Simulator", "TensionError", "compute_modes",
+           "DivergenceError", "Riser", "solve_static"]

@@ -31,9 +31,9 @@ import yaml
 
 from .bounded_yaml import load_text, read_text
 from .config_fields import ConfigError, FieldSpec, Section, declare
+from .fatigue.sn_curves import ENVIRONMENTS, dnv_classes
 from .loads.current_field import INTERPOLATIONS
 from .loads.hydrodynamics import MAX_CURRENT_SPEED
-from .fatigue.sn_curves import ENVIRONMENTS, dnv_classes
 from .viv.coefficients import (COEFFICIENT_SETS, DRAG_AMPLIFICATIONS, SETS,
                                SynchronisationCoefficients)
 

@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from ..model.loads.current_field import CurrentField
-from ..model.solver.inputs import finite_number
+from ..model.loads import CurrentField
+from ..model.solver import finite_number
 from .cdr import decode_float64, decode_multiarray, decode_vector3_stamped
 
 __all__ = ["RejectedInput", "INPUT_TOPICS", "current_vector", "current_profile",

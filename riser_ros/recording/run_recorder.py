@@ -23,7 +23,7 @@ import numpy as np
 
 from .. import __version__
 from ..model.config import Config, dump_yaml
-from ..model.fatigue.monitor import FatigueMonitor
+from ..model.fatigue import FatigueMonitor
 from . import run_format as rf
 from .cdr import encode_clock, encode_float64, encode_vector3_stamped
 from .output_messages import OutputEncoder

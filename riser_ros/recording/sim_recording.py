@@ -13,10 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model import InputEvent, RunResult, Simulator
 from ..model.config import Config
-from ..model.runs.run import InputEvent, RunResult
-from ..model.solver.simulator import Simulator
-from ..model.viv.monitor import VivMonitor
+from ..model.viv import VivMonitor
 from .recorder_process import RecorderProcess, open_run_recorder
 from .run_recorder import RunRecorder, run_name, stamp_ns
 from .status import RecorderStatus

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from ..model.viv.monitor import ROWS
+from ..model.viv import ROWS
 
 STATUS_NAME = "riser_node: solver"
 HARDWARE_ID = "riser_ros"

@@ -21,8 +21,8 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..recording import inputs
 from ..recording.inputs import RejectedInput  # noqa: F401 (raised by the checks)
-from ..recording.run_format import (DISPLACEMENT_LABEL, FATIGUE_LABEL,  # noqa: F401
-                                    MOMENT_LABEL, NODE_LABEL, PROFILE_LABEL, TENSION_LABEL)
+from ..recording.run_format import (DISPLACEMENT_LABEL, FATIGUE_LABEL, MOMENT_LABEL,  # noqa: F401
+                                    NODE_LABEL, PROFILE_LABEL, TENSION_LABEL)
 
 
 def layout_dims(n_rows: int, n_cols: int | None, col_label: str = "") -> list:

@@ -23,7 +23,6 @@ import time
 from typing import Callable
 
 import numpy as np
-
 from builtin_interfaces.msg import Time
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
@@ -34,13 +33,11 @@ from std_srvs.srv import SetBool, Trigger
 
 from ..model import NonFiniteStateError, Simulator
 from ..model.config import NODE_NAME
-from ..model.fatigue.monitor import FatigueMonitor, FatigueState
-from ..model.loads.hydrodynamics import configured_current
-from ..model.solver.input_guard import RejectionCounter, guarded
-from ..model.runs.pacing import Pacer
-from ..model.solver.plausibility import implausibility
-from ..model.runs.tick_budget import run_within
-from ..model.viv.monitor import VivMonitor, VivState
+from ..model.fatigue import FatigueMonitor, FatigueState
+from ..model.loads import configured_current
+from ..model.runs import Pacer, run_within
+from ..model.solver import RejectionCounter, guarded, implausibility
+from ..model.viv import VivMonitor, VivState
 from ..recording.output_messages import OutputEncoder
 from ..recording.recorder_process import NODE_MAX_UNSENT, open_run_recorder
 from ..recording.run_recorder import SOURCE_NODE, RunRecorder, run_name
@@ -51,9 +48,9 @@ from .callback_faults import CallbackFaults, refuse_service
 from .interface import create_publisher, create_subscriptions
 from .node_parameters import ParameterBridge
 from .parameter_service import GuardedParameterService
+from .parameters import CURRENT_KEYS
 from .recording_control import RecordingControl
 from .security import quiet_teardown, security_failure
-from .parameters import CURRENT_KEYS
 
 #: Shortest interval [s] between two repeated warnings.
 LOG_THROTTLE = 2.0

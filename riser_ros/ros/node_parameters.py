@@ -15,10 +15,9 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from .callback_faults import CallbackFaults, describe
-
 from ..model.config import Config, unknown_key
-from ..model.loads.hydrodynamics import configured_current
+from ..model.loads import configured_current
+from .callback_faults import CallbackFaults, describe
 from .parameters import (CURRENT_KEYS, MarkerConfig, config_from_values, declarations,
                          marker_from_values, plain_value)
 

@@ -23,10 +23,10 @@ from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
-from ..model.runs.schedule import Scenario, load_scenario
+from ..model.runs import Scenario, load_scenario
 from . import shutdown
-from .security import quiet_teardown, security_failure
 from .interface import INPUT_QOS
+from .security import quiet_teardown, security_failure
 
 
 def default_scenario_file() -> str:

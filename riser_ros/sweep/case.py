@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 
 from ..analysis.viv_response import viv_response_of_run
+from ..model import RunResult, run_simulation, summarise
 from ..model.config import from_dict
-from ..model.runs.run import RunResult, run_simulation, summarise
 
 __all__ = ["run_case", "TIMING_KEYS", "case_task"]
 

@@ -41,7 +41,7 @@ from typing import Any, Mapping
 
 from ..model.bounded_yaml import load_file
 from ..model.config import Config, ConfigError, declarations, load_config, to_dict
-from ..model.runs.run_size import MAX_CASES, RunSizeError, check_run_size
+from ..model.runs import MAX_CASES, RunSizeError, check_run_size
 
 __all__ = ["SweepError", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_key",
            "PROBABILITY_TOLERANCE", "MAX_CASES"]

@@ -111,7 +111,7 @@ def dirlik_damage_rate_of_record(history, sample_rate: float, curve: SNCurve,
                                  segment_seconds: float = 256.0) -> float:
     """Dirlik damage rate [1/s] of a stress record (n_samples,) [Pa] at sample_rate [Hz], from
     its PSD by Welch's method (Hann segments of segment_seconds [s], mean removed)."""
-    import scipy.signal   # here: importing it takes 0.5 to 1 s, which a start should not wait
+    import scipy.signal  # here: importing it takes 0.5 to 1 s, which a start should not wait
     x = np.asarray(history, dtype=float)
     nperseg = min(x.size, int(round(segment_seconds * sample_rate)))
     f, g = scipy.signal.welch(x - x.mean(), fs=sample_rate, nperseg=nperseg)

@@ -18,14 +18,17 @@ import math
 from collections import deque
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..runs.cadence import TIME_SLACK, Cadence
-from ..config import Config
 from ..structure.effective_tension import LineProperties
 from .damage import SECONDS_PER_YEAR, StreamingDamage, hot_spot_angles, thickness_factor
 from .sn_curves import SNCurve, dnv_curve, user_curve
+
+if TYPE_CHECKING:
+    from ..config import Config
 
 __all__ = ["HotSpots", "curve_of", "FatigueState", "FatigueMonitor"]
 

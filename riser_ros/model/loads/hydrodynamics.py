@@ -1,11 +1,14 @@
 """Current inputs and Morison loads in the horizontal plane (docs/physics.md §6).
 
-Nodal currents ``(n, 2)`` [m/s] (c_x, c_y) for outputs and the VIV oscillators; the loads use
-the current as given (:mod:`.current_field`). Drag per unit length is
+Nodal currents ``(n, 2)`` [m/s] (c_x, c_y) for outputs and the VIV oscillators, and their
+in-line directions (:func:`inline_directions`: the frame of the VIV loads and of the response
+statistics); the loads use the current as given (:mod:`.current_field`). Drag per unit length is
 f_D = 1/2 rho_w C_D D_o |V_r| V_r with V_r = c - (u_t, v_t), coupled in x and y.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -44,6 +47,23 @@ def drag_force(k: float | np.ndarray, v_rel: np.ndarray) -> np.ndarray:
 def vandiver_amplification(a_rms_over_d: np.ndarray) -> np.ndarray:
     """Vandiver's drag amplification C_D / C_D0 = 1 + 1.043 (2 A_rms / D)^0.65 [-]."""
     return 1.0 + 1.043 * np.power(2.0 * np.maximum(a_rms_over_d, 0.0), 0.65)
+
+
+def inline_directions(current: np.ndarray) -> np.ndarray:
+    """Unit in-line directions (n, 2) [-] of a nodal current (n, 2) [m/s]: the local current
+    direction, or, where the current is zero, that of the speed-weighted mean current (x if
+    there is none). The cross-flow direction is (-e_y, e_x)."""
+    c = np.asarray(current, dtype=float)
+    if c.ndim != 2 or c.shape[1] != 2:
+        raise ValueError(f"current of shape {c.shape}: expected (n, 2)")
+    speed = np.hypot(c[:, 0], c[:, 1])
+    e = c / np.where(speed > 0, speed, 1.0)[:, None]
+    still = speed == 0
+    if np.any(still):
+        mean = c.sum(axis=0)
+        norm = math.hypot(mean[0], mean[1])
+        e[still] = mean / norm if norm > 0 else np.array([1.0, 0.0])
+    return e
 
 
 def configured_current(config, z: np.ndarray):

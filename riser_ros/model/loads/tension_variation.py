@@ -37,8 +37,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..structure import elements as el
 from ..solver.integrator import csr_matvec_add
+from ..structure import elements as el
 from ..structure.statics import geometric_shortening, series_stiffness
 
 if TYPE_CHECKING:

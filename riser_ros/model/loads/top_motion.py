@@ -35,15 +35,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from ..structure import elements as el
 from ..solver.inputs import InputError, finite_number
+from ..structure import elements as el
 from ..structure.outputs import bending_moments, fibre_stress, nodal_displacements
 from ..structure.statics import StaticState
 
 if TYPE_CHECKING:
     from ..config import Config
-    from ..structure.riser import Riser
     from ..solver.simulator import Simulator
+    from ..structure.riser import Riser
 
 #: The hook is refreshed when one of these inputs changes (they change the coupling columns).
 _REBUILT = frozenset({"flow_rate", "top_tension", "coefficients", "reset"})

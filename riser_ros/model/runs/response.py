@@ -28,8 +28,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..loads.hydrodynamics import inline_directions
 from ..structure.modes import Modes, compute_modes
-from ..viv.wake_coupling import inline_directions
 
 #: The fewest samples a statistic is computed from after the transient [-].
 MIN_SAMPLES = 16
@@ -153,7 +153,7 @@ def dominant_frequency(signal: np.ndarray, dt: float) -> float:
         raise ValueError(f"{x.shape[0]} samples: too few for a spectrum")
     x = x - x.mean(axis=0)
     n = x.shape[0]
-    from scipy.signal import welch   # here: its import costs a start 0.5 to 1 s
+    from scipy.signal import welch  # here: its import costs a start 0.5 to 1 s
     freq, psd = welch(x, fs=1.0 / dt, window="hann", nperseg=min(max(n // 2, 8), n), axis=0,
                       detrend=False)
     total = psd.reshape(psd.shape[0], -1).sum(axis=1)

@@ -9,17 +9,19 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from ..config import Config
 from ..fatigue.monitor import FatigueMonitor, FatigueState
-from ..structure.outputs import fibre_stress
-from .response import response_modes, statistics_window, summarise_response
-from ..structure.riser import Riser
-from .run_size import MAX_SAMPLE_BYTES, MAX_STEPS, check_run_size
 from ..solver.simulator import Simulator
+from ..structure.outputs import fibre_stress
+from ..structure.riser import Riser
+from .response import response_modes, statistics_window, summarise_response
+from .run_size import MAX_SAMPLE_BYTES, MAX_STEPS, check_run_size
+
+if TYPE_CHECKING:
+    from ..config import Config
 
 
 @dataclass(frozen=True)

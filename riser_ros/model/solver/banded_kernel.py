@@ -54,6 +54,7 @@ def factor(s: sp.spmatrix) -> tuple[int, np.ndarray, np.ndarray, int, int]:
         except np.linalg.LinAlgError:
             pass   # symmetric but not positive definite: LU below
     from scipy.linalg import lapack
+
     from .banded import to_lapack_band
     lu, piv, info = lapack.dgbtrf(to_lapack_band(s, kl, ku), kl, ku, overwrite_ab=1)
     if info != 0:

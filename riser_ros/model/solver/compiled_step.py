@@ -36,15 +36,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 
+from ..loads.tension_variation import TensionVariation
+from ..loads.top_motion import TopMotion
 from ..structure.dynamic_system import FLOW_REBUILD
+from ..viv.synchronisation import N_ROWS
+from ..viv.synchronisation_coupling import COUPLING_ROWS, SynchronisationCoupling
+from ..viv.wake_coupling import VivCoupling
 from .integrator import csr_triple
 from .kernel_cache import call_if_cached
 from .step_kernel import run_steps
-from ..viv.synchronisation_coupling import COUPLING_ROWS, SynchronisationCoupling
-from ..viv.synchronisation import N_ROWS
-from ..loads.tension_variation import TensionVariation
-from ..loads.top_motion import TopMotion
-from ..viv.wake_coupling import VivCoupling
 
 if TYPE_CHECKING:
     from .simulator import Simulator

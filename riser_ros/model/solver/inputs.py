@@ -9,7 +9,6 @@ from typing import Callable
 import numpy as np
 
 
-
 class InputError(ValueError):
     """An input rejected before it reached the state; ``reason`` is the rejection reason
     (one of :data:`~riser_ros.model.solver.input_guard.REASONS`)."""

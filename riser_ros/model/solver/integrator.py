@@ -138,8 +138,8 @@ class StepOperator:
         factors of S (:func:`.banded_kernel.factor`). (The point loads are applied from the
         current's quadrature, see compiled_step.point_stencil.)"""
         if self._kernel_terms is None:
-            from .banded_kernel import band_diagonals, factor
             from .banded import bandwidths
+            from .banded_kernel import band_diagonals, factor
             b = max(max(bandwidths(blk)) for blk in self._blocks)
             bands = band_diagonals(self._blocks, b)
             n_f = self.big.shape[1] - 4 * self.n

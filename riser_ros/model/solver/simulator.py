@@ -21,28 +21,33 @@ import logging
 import math
 import sys
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
 from ..loads import hydrodynamics as hyd
-from .banded import BandedLU
-from ..config import Config
-from ..structure.dynamic_system import (DRAG_REFRESH, FLOW_REBUILD, assemble_system, check_tension_and_flow,
-                                        flow_change_force)
-from ..structure.effective_tension import TensionError, check_top_tension_limit
 from ..loads.current_field import CurrentField, CurrentQuadrature, union_breaks
-from .inputs import InputError, Ramp, finite_number
-from .integrator import AlphaParameters, StepOperator, csr_matvec_add
 from ..loads.load_hook import INPUT_NAMES, LoadHook, LoadHooks
+from ..loads.tension_variation import TensionVariation
+from ..loads.tension_variation import configured as tension_configured
+from ..loads.top_motion import TopMotion
+from ..loads.top_motion import configured as top_motion_configured
+from ..structure.dynamic_system import (DRAG_REFRESH, FLOW_REBUILD, assemble_system,
+                                        check_tension_and_flow, flow_change_force)
+from ..structure.effective_tension import TensionError, check_top_tension_limit
 from ..structure.outputs import bending_moments, fibre_stress, nodal_displacements
 from ..structure.riser import DivergenceError, Riser
-from .static_admission import StaticAdmission
 from ..structure.statics import StaticState, solve_static
-from ..loads.tension_variation import TensionVariation, configured as tension_configured
-from ..loads.top_motion import TopMotion, configured as top_motion_configured
 from ..viv.synchronisation_coupling import SynchronisationCoupling
 from ..viv.wake_coupling import VivCoupling
+from .banded import BandedLU
+from .inputs import InputError, Ramp, finite_number
+from .integrator import AlphaParameters, StepOperator, csr_matvec_add
+from .static_admission import StaticAdmission
+
+if TYPE_CHECKING:
+    from ..config import Config
 
 LOG = logging.getLogger(__name__)
 
@@ -137,7 +142,7 @@ class Simulator:
         self._background = None
         if config.solver.kernel == "compiled":
             try:
-                from .compiled_step import CompiledStep   # imports Numba
+                from .compiled_step import CompiledStep  # imports Numba
             except ImportError as exc:   # numba missing: the reference kernel still runs
                 LOG.warning("solver.kernel compiled needs numba (%s): stepping with numpy", exc)
             else:

@@ -32,10 +32,10 @@ import scipy.sparse.linalg as spla
 
 from ..loads import hydrodynamics as hyd
 from ..loads.current_field import CurrentField, CurrentQuadrature
-from .inputs import InputError
 from ..structure.outputs import bending_moments, nodal_displacements
-from .plausibility import implausibility
 from ..structure.statics import solve_static
+from .inputs import InputError
+from .plausibility import implausibility
 
 if TYPE_CHECKING:
     from ..structure.riser import Riser

@@ -22,14 +22,6 @@ import math
 import numpy as np
 from numba import njit
 
-from . import kernel_cache  # noqa: F401 - the kernels' cache: place and stamp (first)
-from .banded_kernel import (band3_matvec_add, cholesky_solve2, cholesky_solve_b3,
-                            csr_matvec_add, csr_matvec_add2, lu_solve)
-from ..viv.synchronisation_coupling import AMPLIFICATION as _AM
-from ..viv.synchronisation_coupling import CURRENT as _CU
-from ..viv.synchronisation_coupling import LINE as _LI
-from ..viv.synchronisation_coupling import START_U as _SU
-from ..viv.synchronisation_coupling import START_V as _SV
 from ..viv.synchronisation import ACROSS as _AC
 from ..viv.synchronisation import EXCITATION as _EX
 from ..viv.synchronisation import INLINE_PHASE as _IP
@@ -40,6 +32,14 @@ from ..viv.synchronisation import PHASE as _PH
 from ..viv.synchronisation import RATE as _RA
 from ..viv.synchronisation import SIGMA as _SG
 from ..viv.synchronisation import TURN as _TU
+from ..viv.synchronisation_coupling import AMPLIFICATION as _AM
+from ..viv.synchronisation_coupling import CURRENT as _CU
+from ..viv.synchronisation_coupling import LINE as _LI
+from ..viv.synchronisation_coupling import START_U as _SU
+from ..viv.synchronisation_coupling import START_V as _SV
+from . import kernel_cache  # noqa: F401 - the kernels' cache: place and stamp (first)
+from .banded_kernel import (band3_matvec_add, cholesky_solve2, cholesky_solve_b3, csr_matvec_add,
+                            csr_matvec_add2, lu_solve)
 
 
 @njit(cache=True)

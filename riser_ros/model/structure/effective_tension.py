@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..config import Config
+if TYPE_CHECKING:
+    from ..config import Config
 
 
 class TensionError(ValueError):

@@ -13,18 +13,21 @@ and import this module for type checking only, so :meth:`Riser.static_state` and
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from . import elements as el
-from ..config import Config
-from .effective_tension import LineProperties, effective_tension, wall_tension
 from ..loads.hydrodynamics import configured_current
+from . import elements as el
+from .effective_tension import LineProperties, effective_tension, wall_tension
 from .modes import DENSE_EIG_LIMIT, compute_modes
 from .statics import StaticState, solve_static
+
+if TYPE_CHECKING:
+    from ..config import Config
 
 
 class DivergenceError(ValueError):

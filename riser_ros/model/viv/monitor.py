@@ -36,11 +36,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..runs.cadence import TIME_SLACK, Cadence
-from ..config import Config
-from ..structure.modes import Modes
 from ..runs.response import MIN_SAMPLES, response_modes, split_directions, summarise_direction
+from ..structure.modes import Modes
 
 if TYPE_CHECKING:
+    from ..config import Config
     from ..structure.riser import Riser
 
 __all__ = ["ROWS", "COLUMNS", "VivState", "VivMonitor"]

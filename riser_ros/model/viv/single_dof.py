@@ -38,8 +38,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..solver.integrator import AlphaParameters, StepOperator
-from .synchronisation import SynchronisationBank
 from .coefficients import SynchronisationCoefficients
+from .synchronisation import SynchronisationBank
 from .wake_oscillator import WakeOscillators
 
 MODELS = ("facchinetti", "synchronisation")

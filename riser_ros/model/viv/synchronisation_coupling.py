@@ -31,10 +31,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..loads.hydrodynamics import vandiver_amplification
-from .synchronisation import SynchronisationBank
+from ..loads.hydrodynamics import inline_directions, vandiver_amplification
 from .coefficients import chaplin_amplification
-from .wake_coupling import guard_time_step, inline_directions
+from .synchronisation import SynchronisationBank
+from .time_step import guard_time_step
 
 if TYPE_CHECKING:
     from ..solver.simulator import Simulator

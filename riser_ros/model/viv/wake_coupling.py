@@ -29,19 +29,17 @@ the projection of the velocity that drives the oscillators.
 from __future__ import annotations
 
 import math
-import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..loads.hydrodynamics import vandiver_amplification
+from ..loads.hydrodynamics import inline_directions, vandiver_amplification
+from .time_step import guard_time_step
 from .wake_oscillator import WakeOscillators
 
 if TYPE_CHECKING:
     from ..solver.simulator import Simulator
 
-#: The time step should resolve the shedding period T_s = D_o / (St U_max) this many times.
-STEPS_PER_SHEDDING_PERIOD = 200
 #: Running-RMS samples per shedding period (the sampling stride follows from it) [-].
 RMS_SAMPLES_PER_PERIOD = 25
 #: Largest sampling stride of the running RMS [steps].
@@ -50,44 +48,6 @@ MAX_RMS_STRIDE = 8
 AMPLIFICATION_EVERY = 8
 
 _mul, _add, _sub = np.multiply, np.add, np.subtract   # the hooks run every step
-
-
-class VivTimeStepWarning(UserWarning):
-    """solver.dt is too coarse for the wake oscillators at the present current."""
-
-
-def guard_time_step(dt: float, period: float, frequency: float, diameter: float,
-                    period_name: str, model: str, messages: list[str]) -> None:
-    """Warn (:class:`VivTimeStepWarning`) and append to ``messages`` (once per distinct
-    message) when ``dt`` [s] exceeds 1/STEPS_PER_SHEDDING_PERIOD of the shortest shedding
-    ``period`` [s] (inf: no current), the period D / (``frequency`` U_max) [-, m]; the text
-    names the period (``period_name``) and the ``model``."""
-    if not math.isfinite(period) or dt <= period / STEPS_PER_SHEDDING_PERIOD * (1 + 1e-9):
-        return
-    u_max = diameter / (frequency * period)
-    msg = (f"solver.dt = {dt:.4g} s exceeds 1/{STEPS_PER_SHEDDING_PERIOD} of the "
-           f"{period_name} = {period:.4g} s at U_max = {u_max:.3g} m/s; use "
-           f"dt <= {period / STEPS_PER_SHEDDING_PERIOD:.3g} s for {model}")
-    if not messages or messages[-1] != msg:
-        messages.append(msg)
-        warnings.warn(msg, VivTimeStepWarning, stacklevel=5)
-
-
-def inline_directions(current: np.ndarray) -> np.ndarray:
-    """Unit in-line directions (n, 2) [-] of a nodal current (n, 2) [m/s]: the local current
-    direction, or, where the current is zero, that of the speed-weighted mean current (x if
-    there is none). The cross-flow direction is (-e_y, e_x)."""
-    c = np.asarray(current, dtype=float)
-    if c.ndim != 2 or c.shape[1] != 2:
-        raise ValueError(f"current of shape {c.shape}: expected (n, 2)")
-    speed = np.hypot(c[:, 0], c[:, 1])
-    e = c / np.where(speed > 0, speed, 1.0)[:, None]
-    still = speed == 0
-    if np.any(still):
-        mean = c.sum(axis=0)
-        norm = math.hypot(mean[0], mean[1])
-        e[still] = mean / norm if norm > 0 else np.array([1.0, 0.0])
-    return e
 
 
 class VivCoupling:
