@@ -116,15 +116,15 @@ def split(steps: int, n_el: int = 100) -> dict[str, float]:
     from numba import njit
 
     from riser_ros.model.solver.banded_kernel import band3_matvec_add, cholesky_solve_b3
+    from riser_ros.model.solver.compiled_step import point_stencil
 
     sim = make("riser.yaml", [f"solver.n_elements={n_el}"], "compiled")
     whole = statistics.median(interleaved([sim.step], steps, 5)[0]) * 1e6
     op, n, nt = sim.op, sim.n, sim.riser.n_t
     bands, _, (kind, fac, inv, kl, ku) = op.kernel_terms()
-    ck = sim._compiled
-    ck._args(0)
-    cols, vals, w = ck._interp
-    ng = sim._quad.size
+    view = sim.kernel_view()
+    cols, vals, w = point_stencil(view.quad.interp, view.quad.weight)
+    ng = view.quad.size
 
     @njit
     def loads(k, buf, a_prev, vs, cols, vals, w, c, kp, ct, fp, y, n, nt, ng):
@@ -173,7 +173,7 @@ def split(steps: int, n_el: int = 100) -> dict[str, float]:
     fp = op.point_force.copy()
     pieces = {
         "predictor + drag + point loads": lambda k: loads(
-            k, buf, sim._a_prev.copy(), vs, cols, vals, w, sim._c_pts, sim._k_pts, sim._ct,
+            k, buf, view.a_prev.copy(), vs, cols, vals, w, view.c_pts, view.k_pts, view.ct,
             fp, np.zeros((2, n)), n, nt, ng),
         "B [u; v; a]": lambda k: rhs(k, bands, buf, y, n, nt),
         "banded solve": lambda k: solve(k, fac, inv, y, n, nt),

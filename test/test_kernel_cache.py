@@ -155,7 +155,7 @@ BACKGROUND = """
                                 "riser.top_spring=0.0"])
     sim = Simulator(cfg, start="rest", kernel_compile="background")   # moving: from rest
     started_on = sim.kernel
-    child = sim._background.pid if sim._background is not None else None
+    child = sim._kernels.background.pid if sim._kernels.background is not None else None
     deadline = time.monotonic() + 900
     while sim.kernel_switch_time is None and time.monotonic() < deadline:
         sim.step(20)
@@ -175,7 +175,7 @@ LATER = """
     import json
     from riser_ros.model import Simulator, load_config
     sim = Simulator(load_config({cfg!r}, ["solver.n_elements=40"]), kernel_compile="background")
-    print(json.dumps({{"kernel": sim.kernel, "background": sim._background is not None}}))
+    print(json.dumps({{"kernel": sim.kernel, "background": sim._kernels.background is not None}}))
 """
 
 

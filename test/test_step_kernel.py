@@ -189,7 +189,7 @@ def test_a_hook_without_a_compiled_piece_falls_back_to_numpy(caplog):
     sims = [Simulator(cfg), Simulator(cfg.replace(**{"solver.kernel": "numpy"}))]
     for s in sims:
         s.add_hook(Push())
-    with caplog.at_level("INFO", logger="riser_ros.model.solver.simulator"):
+    with caplog.at_level("INFO", logger="riser_ros.model.solver.kernel_choice"):
         sims[0].step(100)
     sims[1].step(100)
     assert sims[0].kernel == "numpy"

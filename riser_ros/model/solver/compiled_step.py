@@ -9,8 +9,11 @@ arrays through a public ``kernel_terms`` method each (the kernel advances them i
 counters come back through ``set_kernel_counters``, a due refactor through
 ``TensionVariation.refactor_now``); a simulator carrying any other
 hook steps with the numpy kernel (:func:`unsupported_hooks`; the simulator logs it once).
-Ramps of the inputs (current, flow): with no load hooks the kernel ramps them itself, step by
-step as the numpy path's ``Simulator._tick_ramps`` does (the same formulas: the current at the
+The simulator's step state comes through :meth:`Simulator.kernel_view
+<riser_ros.model.solver.simulator.Simulator.kernel_view>` (a
+:class:`~riser_ros.model.solver.kernel_choice.KernelView`: named arrays and numbers, no private
+member). Ramps of the inputs (current, flow): with no load hooks the kernel ramps them itself,
+step by step as the numpy path's ``Simulator.tick_ramps`` does (the same formulas: the current at the
 points, the flow's change of the matrices as a load, ``flow_change_force``), and hands the step
 at which a ramp ends or the flow's matrices are due for a rebuild back to Python; with hooks
 (which hear every change of the inputs) the ramp ticks in Python before every step and the
@@ -47,6 +50,7 @@ from .kernel_cache import call_if_cached
 from .step_kernel import run_steps
 
 if TYPE_CHECKING:
+    from .kernel_choice import KernelView
     from .simulator import Simulator
 
 #: Approximate compile time of the kernel on a 2-core machine [s] (measured 10 s idle, up to
@@ -139,19 +143,18 @@ class CompiledStep:
             return np.zeros(7), np.zeros((6, 2)), (np.zeros((3, 3)), z23, z23, z23)
         return hook.kernel_terms()
 
-    def _viv_terms(self, hook: VivCoupling | None):
-        sim = self.sim
+    def _viv_terms(self, hook: VivCoupling | None, view: KernelView):
         if hook is None:
             o = (_E1,) * 8
             a = (_E2, _E1, _E2, _E2, _E2, _E2, _E1, _E1)
             return np.zeros((2, 0)), o, a, np.zeros(3), np.zeros(6), _CSR0
-        lift_dir, o, a, vs, vp = hook.kernel_terms(sim._drag_scale, sim._kd)
-        hq = sim._quad.hat
+        lift_dir, o, a, vs, vp = hook.kernel_terms(view.drag_scale, view.kd)
+        hq = view.quad.hat
         if getattr(self, "_hat_src", None) is not hq:
             self._hat_src, self._hat = hq, csr_triple(hq)
         return lift_dir, o, a, vs, vp, self._hat
 
-    def _ramp_terms(self, ramped: bool):
+    def _ramp_terms(self, ramped: bool, view: KernelView):
         """(rp, c_start, c_delta, f_init): the ramps the kernel advances (none unless
         ``ramped``) and the constant loads it starts each step from."""
         sim = self.sim
@@ -163,20 +166,20 @@ class CompiledStep:
         tau = (1.0 - sim.params.alpha_f) * sim.dt
         rp[2], rp[14] = tau, 0.5 * tau**2
         c_start = c_delta = _E2
-        cur = sim._ramps.get("current")
+        cur = view.current_ramp
         if cur is not None:
             rp[0], rp[3], rp[4] = 1.0, cur.t0, cur.t1
             c_start = np.ascontiguousarray(cur.start[:, nn:])
             c_delta = np.ascontiguousarray((cur.end - cur.start)[:, nn:])
         f_init = op.f_const
-        flow = sim._ramps.get("flow")
+        flow = view.flow_ramp
         if flow is not None:
             props = sim.riser.props
             rp[1], rp[5], rp[6], rp[7], rp[8] = 1.0, flow.t0, flow.t1, flow.start, flow.end
-            rp[9], rp[10] = props.inner_area, sim._built_flow_speed
+            rp[9], rp[10] = props.inner_area, view.built_flow_speed
             rp[11] = FLOW_REBUILD * abs(props.flow_speed(flow.end - flow.start))
-            rp[12], rp[13] = props.contents_mass, sim._rayleigh_a1
-            f_init = sim._f_const_base
+            rp[12], rp[13] = props.contents_mass, view.rayleigh_a1
+            f_init = view.f_const_base
         return rp, c_start, c_delta, f_init
 
     def _args(self, n_steps: int, ramped: bool = False):
@@ -185,15 +188,16 @@ class CompiledStep:
         version (bumped whenever an input or a rebuild replaces an array) says it is, so the
         tuple is built once per version; a hook's terms may change every call."""
         sim = self.sim
-        key = None if sim._hooks.before or ramped else (
-            sim._version, id(sim.op), id(sim._quad), id(sim.riser), id(sim.buf))
+        view = sim.kernel_view()
+        key = None if view.hooked or ramped else (
+            view.version, id(sim.op), id(view.quad), id(sim.riser), id(sim.buf))
         if key is not None and self._held[0] == key:
-            return (n_steps, sim._time0, sim.step_count) + self._held[1], None, None
+            return (n_steps, view.time0, sim.step_count) + self._held[1], None, None
         op = sim.op
         self._riser_terms()
         bands, pf, solve = op.kernel_terms()
         r = sim.riser
-        q = sim._quad
+        q = view.quad
         if getattr(self, "_interp_src", None) is not q:
             self._interp_src, self._interp = q, point_stencil(q.interp, q.weight)
         ten = viv = top = sync = None
@@ -206,23 +210,23 @@ class CompiledStep:
                 top = h
             elif type(h) is SynchronisationCoupling:
                 sync = h
-        extra = sim._extra
+        extra = view.extra
         dof = op.dof_force
-        has_hooks = bool(sim._hooks.before)
+        has_hooks = view.hooked
         flags = np.array([extra is not None, dof is not None, has_hooks, ten is not None,
                           viv is not None, top is not None, sync is not None], np.int64)
         um = op.update_matrix
         al = np.array([op.params.alpha_m, op.predict, sim.dt, um[0, 2], um[0, 3], um[1, 2],
                        um[1, 3]])
         dims = np.array([op.n, r.n_t, r.n_nodes, q.size], np.int64)
-        pts = (sim._c_pts, sim._k_pts, sim._ct, _E2 if extra is None else extra,
-               op.point_force, sim._vg)
+        pts = (view.c_pts, view.k_pts, view.ct, _E2 if extra is None else extra,
+               op.point_force, view.vg)
         tp, kg, fb = self._tension_terms(ten)
         pp, pvec, pmat = self._top_terms(top)
-        lift_dir, osc, vivarr, vs, vp, hat = self._viv_terms(viv)
+        lift_dir, osc, vivarr, vs, vp, hat = self._viv_terms(viv, view)
         kind, fac, piv, kl, ku = solve
-        rp, c_start, c_delta, f_init = self._ramp_terms(ramped)
-        args = (n_steps, sim._time0, sim.step_count, dims, flags, al, sim.buf, sim._a_prev,
+        rp, c_start, c_delta, f_init = self._ramp_terms(ramped, view)
+        args = (n_steps, view.time0, sim.step_count, dims, flags, al, sim.buf, view.a_prev,
                 *self._interp, *pts, bands, *pf, f_init,
                 np.zeros((2, op.n)) if dof is None else dof, kind, fac, piv, kl, ku,
                 tp, *kg, *fb, self._tx, pp, pvec, *pmat, lift_dir, *osc, *vivarr, vs, vp,
@@ -240,9 +244,10 @@ class CompiledStep:
         tick = False    # the next step ends a ramp or rebuilds the flow's matrices
         while left > 0:
             ramped = False
-            if sim._ramps:
-                if sim._hooks.before or tick:
-                    sim._tick_ramps()    # hooks hear every change; an end is Python's: one step
+            view = sim.kernel_view()
+            if view.current_ramp is not None or view.flow_ramp is not None:
+                if view.hooked or tick:
+                    sim.tick_ramps()     # hooks hear every change; an end is Python's: one step
                     k = 1
                 else:
                     ramped, k = True, left
@@ -255,7 +260,7 @@ class CompiledStep:
             if isinstance(viv, VivCoupling):
                 viv.set_kernel_counters(args[_VS])
             if scale_changed:
-                sim._version += 1
+                sim.note_arrays_changed()
             tick = ramped and status == 2
             if ramped and done:
                 self._ramps_reached()
@@ -264,10 +269,10 @@ class CompiledStep:
 
     def _ramps_reached(self) -> None:
         """The simulator's inputs as the kernel's ramps left them: those of the last step done
-        (its t_mid, as _tick_ramps and the kernel compute it)."""
+        (its t_mid, as tick_ramps and the kernel compute it)."""
         sim = self.sim
-        t_last = sim._time0 + (sim.step_count - 1) * sim.dt
-        sim._ramp_inputs(t_last + (1.0 - sim.params.alpha_f) * sim.dt)
+        t_last = sim.kernel_view().time0 + (sim.step_count - 1) * sim.dt
+        sim.ramp_inputs(t_last + (1.0 - sim.params.alpha_f) * sim.dt)
 
     def load_cached(self) -> bool:
         """Make the kernel ready for this simulator's terms from Numba's cache alone (a call
