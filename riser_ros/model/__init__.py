@@ -1,8 +1,9 @@
 """The riser solver core: numpy and scipy only, no ROS.
 
-The configuration (config.py, its field declarations in config_fields.py, the bounded YAML
-reader) is at this level; the physics in one subpackage per concept: structure/, loads/,
-viv/, fatigue/, solver/ (the Simulator) and runs/ (offline runs, schedules, pacing).
+The configuration is at this level (config.py: the Config, read from a ROS 2 parameter file;
+config_fields.py: how a key is declared and checked; bounded_yaml.py), the physics in one
+subpackage per concept: structure/, loads/, viv/, fatigue/, solver/ (the Simulator) and runs/
+(offline runs, schedules, pacing), each declaring its own keys in its settings.py.
 
 >>> from riser_ros.model import load_config, Riser, Simulator
 """

@@ -26,6 +26,12 @@ class ConfigError(ValueError):
     """A configuration value that is unknown, of the wrong type or out of range."""
 
 
+def check(cond: bool, key: str, msg: str) -> None:
+    """:class:`ConfigError` ``"key: msg"`` unless ``cond``: a section's own check of a key."""
+    if not cond:
+        raise ConfigError(f"{key}: {msg}")
+
+
 def _number(v: float) -> str:
     short = f"{v:.6g}"
     return short if float(short) == v else f"{v:.15g}"

@@ -38,7 +38,6 @@ import ast
 import fcntl
 import hashlib
 import os
-import re
 import subprocess
 import sys
 import tempfile
