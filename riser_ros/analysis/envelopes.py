@@ -1,10 +1,10 @@
 """Envelopes over time, node by node, and where and when the extremes occurred.
 
 Displacements split into in-line and cross-flow (relative to one current direction) with
-:func:`riser_ros.model.runs.response.split_directions`, plus the x, y and axial components; bending
-moments the same way plus the resultant |M|; the maximum fibre stress from
-:func:`riser_ros.model.structure.outputs.fibre_stress`. RMS values are about the time mean (the dynamic
-part), as in ``riser sim``.
+:func:`riser_ros.model.runs.response.split_directions`, plus the x, y and axial components;
+bending moments the same way plus the resultant |M|; the maximum fibre stress from
+:func:`riser_ros.model.structure.outputs.fibre_stress`. RMS values are about the time mean (the
+dynamic part), as in ``riser sim``.
 """
 
 from __future__ import annotations

@@ -4,12 +4,12 @@
 
 The node translates messages and time; the physics is in :mod:`riser_ros.model`. A timer at
 ``node.publish_rate`` advances the simulator in whole ``solver.dt`` steps (see
-:mod:`riser_ros.model.runs.pacing`) and publishes displacements, bending moments, tension and a marker;
-/diagnostics reports the solver health; /clock carries the simulated time unless the node itself
-runs on ``use_sim_time``. Inputs are validated (:mod:`riser_ros.ros.messages`,
-:mod:`riser_ros.model.solver.input_guard`): a bad message is rejected, logged and counted, and the last good
-input stays. Runtime parameter changes are validated before and applied after they are set
-(:mod:`riser_ros.ros.node_parameters`).
+:mod:`riser_ros.model.runs.pacing`) and publishes displacements, bending moments, tension and a
+marker; /diagnostics reports the solver health; /clock carries the simulated time unless the
+node itself runs on ``use_sim_time``. Inputs are validated (:mod:`riser_ros.ros.messages`,
+:mod:`riser_ros.model.solver.input_guard`): a bad message is rejected, logged and counted, and
+the last good input stays. Runtime parameter changes are validated before and applied after they
+are set (:mod:`riser_ros.ros.node_parameters`).
 """
 
 from __future__ import annotations

@@ -42,7 +42,8 @@ def default_scenario_file() -> str:
 
 
 class ScenarioNode(Node):
-    """Publishes a :class:`~riser_ros.model.runs.schedule.Scenario` on ``current`` and ``flow_rate``."""
+    """Publishes a :class:`~riser_ros.model.runs.schedule.Scenario` on ``current`` and
+    ``flow_rate``."""
 
     def __init__(self) -> None:
         super().__init__("riser_scenario")

@@ -1,5 +1,6 @@
 """The load hook: how a load term beyond the Morison drag plugs into the step of a
-:class:`~riser_ros.model.solver.simulator.Simulator` (``sim.add_hook(hook)``, ``sim.remove_hook(hook)``).
+:class:`~riser_ros.model.solver.simulator.Simulator` (``sim.add_hook(hook)``,
+``sim.remove_hook(hook)``).
 
 One step of ``Simulator.step`` from t_n to t_{n+1} = t_n + dt:
 

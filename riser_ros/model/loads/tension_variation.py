@@ -2,11 +2,11 @@
 back into the tension (docs/physics.md, "Tension that varies").
 
 The tensioner's wall top tension is T_top(t) = T_top + dT sin(2 pi t / T_p) + k_s dL(t)
-(``riser.tension_amplitude`` dT [N], ``riser.tension_period`` T_p [s]; with
-``riser.top_spring`` k [N/m], dL = 1/2 int (u_z^2 + v_z^2) dz the geometric shortening of the
-bowed riser [m] and k_s = (1/k + L/EA)^-1 the spring in series with the riser's axial
-compliance, :func:`~riser_ros.model.structure.statics.series_stiffness`). The matrices are factored at a built
-tension T_b; each step the change is carried explicitly at t_{n+1-af}, as a flow ramp is
+(``riser.tension_amplitude`` dT [N], ``riser.tension_period`` T_p [s]; with ``riser.top_spring``
+k [N/m], dL = 1/2 int (u_z^2 + v_z^2) dz the geometric shortening of the bowed riser [m] and k_s
+= (1/k + L/EA)^-1 the spring in series with the riser's axial compliance,
+:func:`~riser_ros.model.structure.statics.series_stiffness`). The matrices are factored at a
+built tension T_b; each step the change is carried explicitly at t_{n+1-af}, as a flow ramp is
 (:func:`~riser_ros.model.structure.dynamic_system.flow_change_force`):
 
 - the axial bar's top load gets T_top(t) - T_b;
@@ -227,7 +227,7 @@ class TensionVariation:
 
     # -- outputs ----------------------------------------------------------------------------
     def kernel_terms(self, sim: "Simulator") -> tuple[np.ndarray, tuple | None]:
-        """What the compiled step (model/solver/compiled_step.py) reads of this hook: parameters (12,)
+        """What the compiled step (solver/compiled_step.py) reads of this hook: parameters (12,)
         (mean and amplitude [N], omega [rad/s], the tension the matrices were built at [N], tau
         [s], the refactor threshold [N], the three load coefficients, the feedback flag, the
         spring's stiffness on dL [N/m], the static bar's top under T_top [m]) and,

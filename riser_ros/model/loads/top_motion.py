@@ -79,9 +79,10 @@ class Coupling:
 
 def top_coupling(riser: "Riser", t_eff: np.ndarray, flow_speed: float) -> Coupling:
     """The coupling columns for the nodal effective tension t_eff (n_nodes,) [N] and internal
-    flow speed [m/s], as :mod:`~riser_ros.model.structure.dynamic_system` assembles the free-DOF matrices: the last
-    element's M = int m N^T N, K = int EI N''^T N'' + int (T_e - m_i U^2) N'^T N', C = a0 M +
-    a1 K + int 2 m_i U N^T N' (a0, a1 of :meth:`Riser.rayleigh`), column of the local DOF u_N."""
+    flow speed [m/s], as :mod:`~riser_ros.model.structure.dynamic_system` assembles the free-DOF
+    matrices: the last element's M = int m N^T N, K = int EI N''^T N'' + int (T_e - m_i U^2)
+    N'^T N', C = a0 M + a1 K + int 2 m_i U N^T N' (a0, a1 of :meth:`Riser.rayleigh`), column of
+    the local DOF u_N."""
     p = riser.props
     h = riser.h[-1:]
     t_eff = np.asarray(t_eff, float)
@@ -267,7 +268,7 @@ class TopMotion:
 
     # -- outputs ----------------------------------------------------------------------------
     def kernel_terms(self) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
-        """What the compiled step (model/solver/compiled_step.py) reads of this hook: parameters (7,)
+        """What the compiled step (solver/compiled_step.py) reads of this hook: parameters (7,)
         (ramp start [s] and time [s], omega [rad/s], harmonic flag, tau [s], the drag factor, the
         first coupled column), the offset ramp and motion (6,) (x0, v0, a0, x1, amplitude, top
         drag coefficient) and the coupling matrices (coupling, held load, sine and cosine loads)."""

@@ -82,9 +82,9 @@ def statistics_window(time: np.ndarray, transient: float) -> Window:
 
 
 def response_modes(riser, top_tension: float | None = None, flow_rate: float = 0.0) -> Modes:
-    """The modes the dominant mode is chosen among: the lowest N_MODES (at most (n_nodes - 2)
-    // 2) of ``riser`` (:class:`~riser_ros.model.structure.riser.Riser`) at a wall top tension [N] and
-    flow rate [m^3/s], or at the configured ones if those are not admissible."""
+    """The modes the dominant mode is chosen among: the lowest N_MODES (at most (n_nodes - 2) //
+    2) of ``riser`` (:class:`~riser_ros.model.structure.riser.Riser`) at a wall top tension [N]
+    and flow rate [m^3/s], or at the configured ones if those are not admissible."""
     n_modes = max(1, min(N_MODES, (riser.n_nodes - 2) // 2))
     try:
         return compute_modes(riser, n_modes, top_tension, riser.props.flow_speed(flow_rate))
@@ -218,13 +218,13 @@ def summarise_response(displacements: np.ndarray, current, modes: Modes, dt: flo
                        mass_per_length: float | np.ndarray = 1.0
                        ) -> dict[str, DirectionSummary]:
     """``{"inline": ..., "crossflow": ...}`` :class:`DirectionSummary` of nodal displacement
-    series (n_t, n_nodes, 2) [m] in x, y sampled every dt [s], skipping the first
-    ``transient`` [s]. ``current``: direction in degrees from x, a vector (2,) or the nodal
-    current (n_nodes, 2) [m/s] (in-line and cross-flow are relative to it, node by node);
-    ``modes``: :func:`~riser_ros.model.structure.modes.compute_modes` of the riser; diameter D_o [m];
-    mass_per_length [kg/m] weights the modal projection (uniform by default). The transient
-    is skipped as given (see :func:`statistics_window` for the rule runs use); with fewer
-    than MIN_SAMPLES samples left the RMS, frequency and mode are None, with none an error."""
+    series (n_t, n_nodes, 2) [m] in x, y sampled every dt [s], skipping the first ``transient``
+    [s]. ``current``: direction in degrees from x, a vector (2,) or the nodal current (n_nodes,
+    2) [m/s] (in-line and cross-flow are relative to it, node by node); ``modes``:
+    :func:`~riser_ros.model.structure.modes.compute_modes` of the riser; diameter D_o [m];
+    mass_per_length [kg/m] weights the modal projection (uniform by default). The transient is
+    skipped as given (see :func:`statistics_window` for the rule runs use); with fewer than
+    MIN_SAMPLES samples left the RMS, frequency and mode are None, with none an error."""
     for name, v in (("dt", dt), ("diameter", diameter)):
         if not (math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be finite and > 0, got {v!r}")

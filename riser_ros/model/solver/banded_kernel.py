@@ -18,7 +18,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 from numba import njit
 
-from . import kernel_cache  # noqa: F401 - the kernels' cache: place and stamp (first)
+from . import kernel_cache  # noqa: F401 - the kernels' cache: place and stamp (before @njit)
 from .banded import bandwidths
 
 #: Relative asymmetry |S - S^T| / |S| below which S counts as symmetric (assembly rounding).

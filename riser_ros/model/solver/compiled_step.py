@@ -3,23 +3,24 @@ step's terms as arrays and numbers, runs :func:`.step_kernel.run_steps` for many
 call and handles, in Python, what the kernel hands back (a refactor of the tension variation,
 a changed drag scale).
 
-Load hooks: the built-in ones (:class:`~riser_ros.model.loads.tension_variation.TensionVariation`,
-:class:`~riser_ros.model.viv.wake_coupling.VivCoupling`, :class:`~riser_ros.model.loads.top_motion.TopMotion`) hand the kernel their
-arrays through a public ``kernel_terms`` method each (the kernel advances them in place; VIV's
-counters come back through ``set_kernel_counters``, a due refactor through
-``TensionVariation.refactor_now``); a simulator carrying any other
-hook steps with the numpy kernel (:func:`unsupported_hooks`; the simulator logs it once).
-The simulator's step state comes through :meth:`Simulator.kernel_view
-<riser_ros.model.solver.simulator.Simulator.kernel_view>` (a
+Load hooks: the built-in ones
+(:class:`~riser_ros.model.loads.tension_variation.TensionVariation`,
+:class:`~riser_ros.model.viv.wake_coupling.VivCoupling`,
+:class:`~riser_ros.model.loads.top_motion.TopMotion`) hand the kernel their arrays through a
+public ``kernel_terms`` method each (the kernel advances them in place; VIV's counters come back
+through ``set_kernel_counters``, a due refactor through ``TensionVariation.refactor_now``); a
+simulator carrying any other hook steps with the numpy kernel (:func:`unsupported_hooks`; logged
+once, :mod:`.kernel_choice`). The simulator's step state comes through
+:meth:`Simulator.kernel_view <riser_ros.model.solver.simulator.Simulator.kernel_view>` (a
 :class:`~riser_ros.model.solver.kernel_choice.KernelView`: named arrays and numbers, no private
 member). Ramps of the inputs (current, flow): with no load hooks the kernel ramps them itself,
-step by step as the numpy path's ``Simulator.tick_ramps`` does (the same formulas: the current at the
-points, the flow's change of the matrices as a load, ``flow_change_force``), and hands the step
-at which a ramp ends or the flow's matrices are due for a rebuild back to Python; with hooks
-(which hear every change of the inputs) the ramp ticks in Python before every step and the
-kernel does one step at a time. ``rp`` (ramps) = [current on, flow on, (1 - af) dt, current
-t0, t1, flow t0, t1, Q0, Q1, A_i, U_b, rebuild threshold, m_i, a1, ((1 - af) dt)^2 / 2]
-[-, -, s, s, s, s, s, m^3/s, m^3/s, m^2, m/s, m/s, kg/m, s, s^2].
+step by step as the numpy path's ``Simulator.tick_ramps`` does (the same formulas: the current
+at the points, the flow's change of the matrices as a load, ``flow_change_force``), and hands
+the step at which a ramp ends or the flow's matrices are due for a rebuild back to Python; with
+hooks (which hear every change of the inputs) the ramp ticks in Python before every step and the
+kernel does one step at a time. ``rp`` (ramps) = [current on, flow on, (1 - af) dt, current t0,
+t1, flow t0, t1, Q0, Q1, A_i, U_b, rebuild threshold, m_i, a1, ((1 - af) dt)^2 / 2] [-, -, s, s,
+s, s, s, m^3/s, m^3/s, m^2, m/s, m/s, kg/m, s, s^2].
 
 Packed numbers (float64 vectors, by index): ``al`` = [alpha_m, (1 - af) dt, dt, dt^2 (1/2 -
 beta), dt^2 beta, dt (1 - gamma), dt gamma]; ``tp`` (tension) = [T_mean, dT, omega, T_b, tau,

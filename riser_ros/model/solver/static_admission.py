@@ -12,14 +12,14 @@ largest uniform current over the configured band that is admitted with the prese
 tension and flow (the static response is linear in the drag load, k |c| c, so the stress
 grows as the square of the speed).
 
-The static state is the one of :func:`~riser_ros.model.structure.statics.solve_static` (current at rest, no top
-offset: an offset is bounded by ``top.max_offset`` on its own). The stiffness factorisation
-and the axial state are kept per (riser, top tension, flow speed), the quadrature per set of
-field edges, so a stream of current messages costs one load vector and one back-substitution
-each. With a top spring (``riser.top_spring``) the tension rises with the bow, so the check
-takes the fixed point of :func:`~riser_ros.model.structure.statics.solve_static` itself (a few factorisations), and
-:func:`band_current_limit` stays the estimate at the still-water tension, which the spring's
-stiffening can only make conservative.
+The static state is the one of :func:`~riser_ros.model.structure.statics.solve_static` (current
+at rest, no top offset: an offset is bounded by ``top.max_offset`` on its own). The stiffness
+factorisation and the axial state are kept per (riser, top tension, flow speed), the quadrature
+per set of field edges, so a stream of current messages costs one load vector and one
+back-substitution each. With a top spring (``riser.top_spring``) the tension rises with the bow,
+so the check takes the fixed point of :func:`~riser_ros.model.structure.statics.solve_static`
+itself (a few factorisations), and :func:`band_current_limit` stays the estimate at the
+still-water tension, which the spring's stiffening can only make conservative.
 """
 
 from __future__ import annotations
@@ -108,11 +108,12 @@ class StaticAdmission:
 
     def band_current_limit(self, riser: "Riser", z_min: float, z_max: float,
                            top_tension: float, flow_speed: float, drag_factor: float) -> float:
-        """The largest speed [m/s] of a uniform current over the band [z_min, z_max] [m]
-        whose static state is plausible (at most :data:`~riser_ros.model.loads.hydrodynamics.MAX_CURRENT_SPEED`):
-        with the static state s_1 at 1 m/s, the stress at node i is a_i + b_i c^2 (a_i of the
-        wall tension, b_i of the moments) and the transverse displacement c^2 d_i, so
-        c_max = min(min_i sqrt((sigma_y - a_i) / b_i), sqrt(L / max_i d_i))."""
+        """The largest speed [m/s] of a uniform current over the band [z_min, z_max] [m] whose
+        static state is plausible (at most
+        :data:`~riser_ros.model.loads.hydrodynamics.MAX_CURRENT_SPEED`): with the static state
+        s_1 at 1 m/s, the stress at node i is a_i + b_i c^2 (a_i of the wall tension, b_i of the
+        moments) and the transverse displacement c^2 d_i, so c_max = min(min_i sqrt((sigma_y -
+        a_i) / b_i), sqrt(L / max_i d_i))."""
         p = riser.props
         field = CurrentField.band(float(riser.z[-1]), 1.0, 0.0, z_min, z_max)
         disp, wall, moments = self.state(riser, field, top_tension, flow_speed, drag_factor)

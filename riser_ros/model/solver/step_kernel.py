@@ -1,18 +1,22 @@
 """The compiled step: many steps of :meth:`Simulator.step` in one Numba kernel call.
 
-:func:`run_steps` does, per step and in the order of :mod:`~riser_ros.model.loads.load_hook`, what the numpy step
-does: the drag predictor v* at the transverse DOFs, v* at the current's Gauss points, the
-Morison drag k_g |c - v*| (c - v*) + C_t v* (+ the inertia of an accelerating current), the
-built-in hooks' loads (tension variation, VIV lift at q*, the moving top's coupling load and
-top-node drag), the right-hand side B [u; v; a] + P f + P_p f_p + F_const + the DOF loads, the
-banded solve (:mod:`.banded_kernel`), the Newmark update, then the hooks' updates (the wake
-oscillators' trapezoidal step, the running moments, Vandiver's amplification). It returns
-early with status 1 when the tension variation asks for a refactor (the caller refactors in
-Python and calls again).
+:func:`run_steps` does, per step and in the order of :mod:`~riser_ros.model.loads.load_hook`,
+what the numpy step does: the drag predictor v* at the transverse DOFs, v* at the current's
+Gauss points, the Morison drag k_g |c - v*| (c - v*) + C_t v* (+ the inertia of an accelerating
+current), the built-in hooks' loads (tension variation, VIV lift at q*, the moving top's
+coupling load and top-node drag), the right-hand side B [u; v; a] + P f + P_p f_p + F_const +
+the DOF loads, the banded solve (:mod:`.banded_kernel`), the Newmark update, then the hooks'
+updates (the wake oscillators' trapezoidal step, the running moments, Vandiver's amplification).
+It returns early with status 1 when the tension variation asks for a refactor (the caller
+refactors in Python and calls again).
 
 No Python objects inside: every term is an array or a number prepared by
 :mod:`.compiled_step`; the packed parameter vectors are described there. Arrays are
 plane-major as in the simulator: (2, .) rows x and y.
+
+Over 400 lines, as one module on purpose: it is the compiled form of the numpy step
+(simulator.py) and of the built-in hooks' before/after pieces (loads/, viv/), function by
+function, and is read beside them; only the banded algebra stands apart (banded_kernel.py).
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from ..viv.synchronisation_coupling import CURRENT as _CU
 from ..viv.synchronisation_coupling import LINE as _LI
 from ..viv.synchronisation_coupling import START_U as _SU
 from ..viv.synchronisation_coupling import START_V as _SV
-from . import kernel_cache  # noqa: F401 - the kernels' cache: place and stamp (first)
+from . import kernel_cache  # noqa: F401 - the kernels' cache: place and stamp (before @njit)
 from .banded_kernel import (band3_matvec_add, cholesky_solve2, cholesky_solve_b3, csr_matvec_add,
                             csr_matvec_add2, lu_solve)
 

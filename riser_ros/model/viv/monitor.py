@@ -90,9 +90,9 @@ class VivMonitor:
 
     cfg: the run's config (``viv.monitor_window``, ``viv.monitor_rate``, ``node.publish_rate``,
     the riser's D_o, top tension and flow rate); riser: its
-    :class:`~riser_ros.model.structure.riser.Riser` (elevations and modes); start: the simulated time of
-    the first sample [s]. Call :meth:`sample` with every output sample (or :meth:`add`, and
-    :meth:`update` when :meth:`due`).
+    :class:`~riser_ros.model.structure.riser.Riser` (elevations and modes); start: the simulated
+    time of the first sample [s]. Call :meth:`sample` with every output sample (or :meth:`add`,
+    and :meth:`update` when :meth:`due`).
     """
 
     def __init__(self, cfg: Config, riser: Riser, start: float = 0.0) -> None:

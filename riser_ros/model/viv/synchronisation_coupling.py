@@ -1,6 +1,7 @@
 """The synchronisation model on the riser (``viv.model: synchronisation``): a load hook
-(:mod:`~riser_ros.model.loads.load_hook`) with one :class:`~riser_ros.model.viv.synchronisation.SynchronisationBank`
-point per interior node, and the drag amplification of ``viv.drag_amplification``.
+(:mod:`~riser_ros.model.loads.load_hook`) with one
+:class:`~riser_ros.model.viv.synchronisation.SynchronisationBank` point per interior node, and
+the drag amplification of ``viv.drag_amplification``.
 
 In each step of the simulator:
 
@@ -167,7 +168,7 @@ class SynchronisationCoupling:
         force[:, 1:-1] += f
 
     def kernel_terms(self) -> tuple:
-        """What the compiled step (model/solver/compiled_step.py) reads and advances of this hook:
+        """What the compiled step (solver/compiled_step.py) reads and advances of this hook:
         the bank's state (N_ROWS, ni), this hook's rows (COUPLING_ROWS, ni), the bank's
         parameters (14,), ``svp`` = [amplification code, k [kg/m^2], D_o [m]] and the C_v
         table (A/D, C_v)."""

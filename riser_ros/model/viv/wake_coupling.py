@@ -220,7 +220,7 @@ class VivCoupling:
             self._sim.set_drag_scale(self._amp)
 
     def kernel_terms(self, drag_scale: np.ndarray, drag_factor: float) -> tuple:
-        """What the compiled step (model/solver/compiled_step.py) reads and advances of this hook: the
+        """What the compiled step (solver/compiled_step.py) reads and advances of this hook: the
         lift directions, the oscillators' arrays, the running-RMS and amplification arrays with
         the simulator's ``drag_scale`` (n_nodes,) [-], the counters (3,) (written back with
         :meth:`set_kernel_counters`) and the parameters (6,) with ``drag_factor`` [-]."""

@@ -116,7 +116,7 @@ class WakeOscillators:
 
     # -- configuration ---------------------------------------------------------------------
     def kernel_arrays(self) -> tuple[np.ndarray, ...]:
-        """The arrays the compiled step (model/solver/compiled_step.py) advances in place: q, q_t and
+        """The arrays the compiled step (solver/compiled_step.py) advances in place: q, q_t and
         the integration constants (tau, half, heo, p, s, dt/2)."""
         return (self.q, self.q_t, self._tau, self._half, self._heo, self._p, self._s,
                 self._dto2)
