@@ -1,8 +1,7 @@
-"""The one step loop: the Simulator with its inputs and outputs, generalized-alpha integration,
-the banded solve, the compiled (Numba) kernel and its cache, input checks and plausibility.
-The Simulator itself: :mod:`riser_ros.model`; the kernel cache (which imports Numba):
-:mod:`.kernel_cache`.
-"""
+"""The one step loop: the Simulator (re-exported by riser_ros.model) with its inputs and
+outputs, generalized-alpha integration, the banded solve, the compiled (Numba) kernel and its
+cache (kernel_cache.py, which imports Numba: imported by its path), input checks and
+plausibility, and the ``solver.*`` keys (settings.py)."""
 
 from .input_guard import RejectionCounter, guarded, reason_of
 from .inputs import finite_number
