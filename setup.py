@@ -18,7 +18,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/config/security", glob("config/security/*.xml")),
-        # the Foxglove layout of the live view (README "Watching it live")
+        # the Foxglove layout of the live view (docs/node.md, "Watching it live")
         (f"share/{PACKAGE}/config/foxglove", glob("config/foxglove/*.json")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],

@@ -41,7 +41,7 @@ set +u
 . install/setup.bash
 set -u
 
-# the README's optional step: the step kernel into the install's Numba cache (else the first
+# docs/install.md's optional step: the step kernel into the install's Numba cache (else the first
 # start steps with numpy while a background process compiles it)
 "$WS/install/riser_ros/lib/riser_ros/riser" compile > compile.out 2>&1 \
   || { cat compile.out; echo "colcon route: riser compile failed"; exit 1; }

@@ -24,7 +24,7 @@ before); for later starts, a bare interpreter importing NumPy, SciPy's sparse mo
 (the floor any start pays). The signal rows send SIGINT and SIGTERM (alternately) at
 ``--signal-steps`` instants from 0.05 s to past the first step and time the exit (waitpid);
 the reference is a sleeping interpreter's exit on the same signal. Medians; the machine is
-shared, so read the ratios first. The last lines are a table ready to paste into the README.
+shared, so read the ratios first. The last lines are a table ready to paste into docs/performance.md.
 """
 
 from __future__ import annotations

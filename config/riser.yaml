@@ -74,7 +74,7 @@ riser_node:
       thickness_exponent: 0.0       # [-] k
       dff: 1.0                      # [-] design fatigue factor
       warn_life_years: 25.0         # [year] /diagnostics WARN below this life
-    live:                           # the live view in Foxglove (README: "Watching it live")
+    live:                           # the live view in Foxglove (docs/node.md)
       enabled: false                # riser_node serves its recorded topics over WebSocket
       host: 127.0.0.1               # nothing is exposed beyond this machine
       port: 8765                    # 0: a free port (logged)

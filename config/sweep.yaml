@@ -1,7 +1,7 @@
 # A sweep for `riser sweep config/sweep.yaml`: the Delta Flume riser with VIV on, over a current
 # scatter diagram (speed x direction bins and their probabilities of occurrence, summing to 1).
 # Each bin is one case of `duration` simulated seconds; the long-term fatigue damage per node is
-# sum_i p_i D_i over the bins. Units in brackets; dotted keys as in README's configuration table.
+# sum_i p_i D_i over the bins. Units in brackets; dotted keys as in docs/configuration.md.
 base: riser.yaml            # the base parameter file, relative to this file
 duration: 60.0              # [s] simulated per case
 transient: 20.0             # [s] skipped by the statistics and the fatigue count

@@ -129,15 +129,18 @@ def test_marker_parameters_are_validated_by_their_declaration():
         marker_from_values({"marker.displacement_scale": math.nan})
 
 
-README_TABLE = re.compile(r"<!-- config-keys:begin -->\n(.*?)<!-- config-keys:end -->", re.S)
+KEY_TABLE = re.compile(r"<!-- config-keys:begin -->\n(.*?)<!-- config-keys:end -->", re.S)
+#: The page that holds the key table (the README points to it).
+KEY_TABLE_PAGE = REPO / "docs" / "configuration.md"
 
 
-def test_the_readme_key_table_is_the_declarations():
-    """README.md's Configuration table is rendered from the declarations (regenerate it with
-    ``riser_ros.model.config_fields.key_table(riser_ros.ros.parameters.PARAMETERS)``)."""
-    found = README_TABLE.search((REPO / "README.md").read_text())
-    assert found, "README.md has no <!-- config-keys:begin/end --> markers"
-    assert found.group(1) == key_table(PARAMETERS)
+def test_the_documented_key_table_is_the_declarations():
+    """docs/configuration.md's key table is rendered from the declarations (regenerate it with
+    ``riser_ros.model.config_fields.key_table(riser_ros.ros.parameters.PARAMETERS)``), once."""
+    text = KEY_TABLE_PAGE.read_text()
+    found = KEY_TABLE.findall(text)
+    assert len(found) == 1, "docs/configuration.md needs one <!-- config-keys:begin/end --> block"
+    assert found[0] == key_table(PARAMETERS)
 
 
 PARAM_FILES = sorted(p for p in (REPO / "config").glob("*.yaml")

@@ -21,7 +21,7 @@ solver/settings.py; ``fatigue.*`` in fatigue/settings.py; ``node.*``, ``recordin
 ``analysis.*``, ``control.*`` and ``live.*`` in runs/settings.py. :class:`Config` holds the
 sections and the checks that span two of them. Unknown keys, values of the wrong type and
 values outside the interval raise :class:`ConfigError` naming the key and the interval.
-:func:`declarations` lists them for the ROS descriptors and the README table.
+:func:`declarations` lists them for the ROS descriptors and docs/configuration.md's table.
 """
 
 from __future__ import annotations

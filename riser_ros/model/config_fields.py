@@ -3,8 +3,8 @@
 Every field of the configuration dataclasses is declared once, with :func:`declare`, and
 carries its :class:`FieldSpec` in the dataclass field's metadata. From that one declaration
 come the core's validation (:class:`Section` checks every field of a section on construction),
-the node's ROS parameter descriptors (:mod:`riser_ros.ros.parameters`) and the README's key
-table (:func:`key_table`). Intervals are written as in mathematics: ``"(0, 1]"`` excludes 0
+the node's ROS parameter descriptors (:mod:`riser_ros.ros.parameters`) and the key table of
+docs/configuration.md (:func:`key_table`). Intervals are written as in mathematics: ``"(0, 1]"`` excludes 0
 and includes 1.
 """
 

@@ -109,7 +109,7 @@ def _overrides(value: Any, key: str, known: set[str]) -> dict[str, Any]:
     for k in value:
         if k not in known:
             raise SweepError(f"{key}.{k}: unknown configuration key (dotted names as in "
-                             "the README's table, e.g. current.speed)")
+                             "docs/configuration.md, e.g. current.speed)")
     return dict(value)
 
 

@@ -26,7 +26,7 @@ MAX_CASES = 10_000
 #: Floats held per node and sample: displacement 3, moments 2, tension 2, stress 1, current 2.
 SAMPLE_VALUES_PER_NODE = 10
 #: Steps per second of the compiled kernel at one element, for the estimate [1/s]: the
-#: README's figure, 156,000 steps/s at 100 elements, times 100 (a step costs about n).
+#: docs/performance.md's figure, 156,000 steps/s at 100 elements, times 100 (a step costs about n).
 _STEP_RATE_1 = 1.56e7
 
 
