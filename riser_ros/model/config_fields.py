@@ -1,11 +1,11 @@
 """Declarations of configuration fields: unit, meaning, admitted interval, run-time flag.
 
-Every field of the configuration dataclasses is declared once, with :func:`declare`, and
-carries its :class:`FieldSpec` in the dataclass field's metadata. From that one declaration
-come the core's validation (:class:`Section` checks every field of a section on construction),
-the node's ROS parameter descriptors (:mod:`riser_ros.ros.parameters`) and the key table of
-docs/configuration.md (:func:`key_table`). Intervals are written as in mathematics: ``"(0, 1]"`` excludes 0
-and includes 1.
+Every field of the configuration dataclasses is declared once, with :func:`declare`, and carries
+its :class:`FieldSpec` in the dataclass field's metadata. From that one declaration come the
+core's validation (:class:`Section` checks every field of a section on construction), the node's
+ROS parameter descriptors (:mod:`riser_ros.ros.parameters`) and the key table of
+docs/configuration.md (:func:`key_table`). Intervals are written as in mathematics: ``"(0, 1]"``
+excludes 0 and includes 1.
 """
 
 from __future__ import annotations
@@ -129,15 +129,21 @@ def check_value(key: str, value: Any, default: Any, spec: FieldSpec) -> None:
 
 class Section:
     """Base of a frozen configuration dataclass: on construction, every declared field is
-    checked against its declaration; subclasses add their cross-field checks after
-    ``super().__post_init__()``. ``SECTION`` is the prefix of the dotted names."""
+    checked against its declaration (a field of numbers is held as a tuple of floats, a list
+    given for it too); subclasses add their cross-field checks after ``super().__post_init__()``.
+    ``SECTION`` is the prefix of the dotted names."""
 
     SECTION: ClassVar[str] = ""
 
     def __post_init__(self) -> None:
         for f in fields(self):  # type: ignore[arg-type]
+            numbers = kind_of(f.default) == "numbers"
+            if numbers:
+                object.__setattr__(self, f.name, tuple(getattr(self, f.name)))
             check_value(f"{self.SECTION}.{f.name}", getattr(self, f.name), f.default,
                         spec_of(f))
+            if numbers:
+                object.__setattr__(self, f.name, tuple(float(v) for v in getattr(self, f.name)))
 
     @classmethod
     def declarations(cls) -> list[tuple[str, Any, FieldSpec]]:

@@ -45,9 +45,7 @@ class FatigueConfig(Section):
                                      "life", "[0, 1e6]")
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "sn_user", tuple(self.sn_user))
         super().__post_init__()
-        object.__setattr__(self, "sn_user", tuple(float(v) for v in self.sn_user))
         check(self.environment in ENVIRONMENTS, "fatigue.environment",
               f"must be one of {', '.join(ENVIRONMENTS)}, got {self.environment!r}")
         check(self.sn_curve.upper() in dnv_classes(), "fatigue.sn_curve",

@@ -50,9 +50,7 @@ class CurrentConfig(Section):
                                       "[2, 100000]")
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "profile", tuple(self.profile))
         super().__post_init__()
-        object.__setattr__(self, "profile", tuple(float(v) for v in self.profile))
         check(len(self.profile) % 3 == 0, "current.profile",
               f"must hold (z, c_x, c_y) triples, got {len(self.profile)} values")
         check(len(self.profile) <= 3 * self.max_profile_points, "current.profile",

@@ -85,9 +85,7 @@ class VivConfig(Section):
         "inline_excitation", "inline_alpha", "harmonic_coefficient")
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "cv_table", tuple(self.cv_table))
         super().__post_init__()
-        object.__setattr__(self, "cv_table", tuple(float(v) for v in self.cv_table))
         check(self.model in VIV_MODELS, "viv.model",
               f"must be one of {', '.join(VIV_MODELS)}, got {self.model!r}")
         check(self.coefficients in COEFFICIENT_SETS, "viv.coefficients",
