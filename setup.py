@@ -12,13 +12,13 @@ setup(
     packages=find_packages(exclude=["test", "bench"]),
     # the run format's message definitions, for environments without ROS message packages
     package_data={"riser_ros.recording": ["message_definitions.json"],
-                  "riser_ros.model": ["sn_curves_dnv.csv"]},
+                  "riser_ros.model.fatigue": ["sn_curves_dnv.csv"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/config/security", glob("config/security/*.xml")),
-        # the Foxglove layout of the live view (README "Watching it live")
+        # the Foxglove layout of the live view (docs/node.md, "Watching it live")
         (f"share/{PACKAGE}/config/foxglove", glob("config/foxglove/*.json")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
     ],

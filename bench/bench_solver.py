@@ -32,7 +32,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a checkout
 from riser_ros.model import Simulator, load_config  # noqa: E402
-from riser_ros.model.banded import BandedLU  # noqa: E402
+from riser_ros.model.solver.banded import BandedLU  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SIZES = (50, 100, 200, 400, 800)
@@ -114,16 +114,17 @@ def split(steps: int, n_el: int = 100) -> dict[str, float]:
     Morison drag and its DOF loads (one pass over the points); the rest of the right-hand side
     B [u; v; a]; the banded solve; the update; the remainder (hooks, the call) by difference."""
     from numba import njit
-    from riser_ros.model.banded_kernel import band3_matvec_add, cholesky_solve_b3
+
+    from riser_ros.model.solver.banded_kernel import band3_matvec_add, cholesky_solve_b3
+    from riser_ros.model.solver.compiled_step import point_stencil
 
     sim = make("riser.yaml", [f"solver.n_elements={n_el}"], "compiled")
     whole = statistics.median(interleaved([sim.step], steps, 5)[0]) * 1e6
     op, n, nt = sim.op, sim.n, sim.riser.n_t
     bands, _, (kind, fac, inv, kl, ku) = op.kernel_terms()
-    ck = sim._compiled
-    ck._args(0)
-    cols, vals, w = ck._interp
-    ng = sim._quad.size
+    view = sim.kernel_view()
+    cols, vals, w = point_stencil(view.quad.interp, view.quad.weight)
+    ng = view.quad.size
 
     @njit
     def loads(k, buf, a_prev, vs, cols, vals, w, c, kp, ct, fp, y, n, nt, ng):
@@ -172,7 +173,7 @@ def split(steps: int, n_el: int = 100) -> dict[str, float]:
     fp = op.point_force.copy()
     pieces = {
         "predictor + drag + point loads": lambda k: loads(
-            k, buf, sim._a_prev.copy(), vs, cols, vals, w, sim._c_pts, sim._k_pts, sim._ct,
+            k, buf, view.a_prev.copy(), vs, cols, vals, w, view.c_pts, view.k_pts, view.ct,
             fp, np.zeros((2, n)), n, nt, ng),
         "B [u; v; a]": lambda k: rhs(k, bands, buf, y, n, nt),
         "banded solve": lambda k: solve(k, fac, inv, y, n, nt),
@@ -208,7 +209,7 @@ def sim_recording(duration: float, repeats: int, overrides) -> tuple[float, floa
     ``overrides``, ``duration`` [s] simulated), timed in alternation from the run's start to
     the recording closed (complete on disk): (median s recorded, median s not, median ratio
     not/recorded, bytes written)."""
-    from riser_ros.model.run import run_simulation
+    from riser_ros.model.runs.run import run_simulation
     from riser_ros.recording.sim_recording import SimRecording
     cfg = load_config(ROOT / "config" / "riser.yaml", list(overrides))
     z = Simulator(cfg).riser.z

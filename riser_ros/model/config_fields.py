@@ -1,11 +1,11 @@
 """Declarations of configuration fields: unit, meaning, admitted interval, run-time flag.
 
-Every field of the configuration dataclasses is declared once, with :func:`declare`, and
-carries its :class:`FieldSpec` in the dataclass field's metadata. From that one declaration
-come the core's validation (:class:`Section` checks every field of a section on construction),
-the node's ROS parameter descriptors (:mod:`riser_ros.ros.parameters`) and the README's key
-table (:func:`key_table`). Intervals are written as in mathematics: ``"(0, 1]"`` excludes 0
-and includes 1.
+Every field of the configuration dataclasses is declared once, with :func:`declare`, and carries
+its :class:`FieldSpec` in the dataclass field's metadata. From that one declaration come the
+core's validation (:class:`Section` checks every field of a section on construction), the node's
+ROS parameter descriptors (:mod:`riser_ros.ros.parameters`) and the key table of
+docs/configuration.md (:func:`key_table`). Intervals are written as in mathematics: ``"(0, 1]"``
+excludes 0 and includes 1.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import re
 from dataclasses import Field, dataclass, field, fields
 from typing import Any, ClassVar, Iterable
 
-from .inputs import finite_number
+from .solver.inputs import finite_number
 
 #: Key of the :class:`FieldSpec` in a dataclass field's metadata.
 SPEC = "riser_ros.spec"
@@ -24,6 +24,12 @@ _INTERVAL = re.compile(r"^\s*([\[(])\s*([^,\s]+)\s*,\s*([^\])\s]+)\s*([\])])\s*$
 
 class ConfigError(ValueError):
     """A configuration value that is unknown, of the wrong type or out of range."""
+
+
+def check(cond: bool, key: str, msg: str) -> None:
+    """:class:`ConfigError` ``"key: msg"`` unless ``cond``: a section's own check of a key."""
+    if not cond:
+        raise ConfigError(f"{key}: {msg}")
 
 
 def _number(v: float) -> str:
@@ -123,15 +129,21 @@ def check_value(key: str, value: Any, default: Any, spec: FieldSpec) -> None:
 
 class Section:
     """Base of a frozen configuration dataclass: on construction, every declared field is
-    checked against its declaration; subclasses add their cross-field checks after
-    ``super().__post_init__()``. ``SECTION`` is the prefix of the dotted names."""
+    checked against its declaration (a field of numbers is held as a tuple of floats, a list
+    given for it too); subclasses add their cross-field checks after ``super().__post_init__()``.
+    ``SECTION`` is the prefix of the dotted names."""
 
     SECTION: ClassVar[str] = ""
 
     def __post_init__(self) -> None:
         for f in fields(self):  # type: ignore[arg-type]
+            numbers = kind_of(f.default) == "numbers"
+            if numbers:
+                object.__setattr__(self, f.name, tuple(getattr(self, f.name)))
             check_value(f"{self.SECTION}.{f.name}", getattr(self, f.name), f.default,
                         spec_of(f))
+            if numbers:
+                object.__setattr__(self, f.name, tuple(float(v) for v in getattr(self, f.name)))
 
     @classmethod
     def declarations(cls) -> list[tuple[str, Any, FieldSpec]]:

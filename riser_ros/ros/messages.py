@@ -8,7 +8,7 @@ columns), ``data_offset`` 0, so a consumer reshapes without knowing the code.
 
 Inputs are checked by :mod:`riser_ros.recording.inputs` (the path replay takes too) before
 they reach the solver: a bad one raises :class:`RejectedInput` carrying a short ``reason``
-(one of :data:`~riser_ros.model.input_guard.REASONS`).
+(one of :data:`~riser_ros.model.solver.input_guard.REASONS`).
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..recording import inputs
 from ..recording.inputs import RejectedInput  # noqa: F401 (raised by the checks)
-from ..recording.run_format import (DISPLACEMENT_LABEL, FATIGUE_LABEL,  # noqa: F401
-                                    MOMENT_LABEL, NODE_LABEL, PROFILE_LABEL, TENSION_LABEL)
+from ..recording.run_format import (DISPLACEMENT_LABEL, FATIGUE_LABEL, MOMENT_LABEL,  # noqa: F401
+                                    NODE_LABEL, PROFILE_LABEL, TENSION_LABEL)
 
 
 def layout_dims(n_rows: int, n_cols: int | None, col_label: str = "") -> list:

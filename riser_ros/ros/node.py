@@ -4,12 +4,12 @@
 
 The node translates messages and time; the physics is in :mod:`riser_ros.model`. A timer at
 ``node.publish_rate`` advances the simulator in whole ``solver.dt`` steps (see
-:mod:`riser_ros.model.pacing`) and publishes displacements, bending moments, tension and a marker;
-/diagnostics reports the solver health; /clock carries the simulated time unless the node itself
-runs on ``use_sim_time``. Inputs are validated (:mod:`riser_ros.ros.messages`,
-:mod:`riser_ros.model.input_guard`): a bad message is rejected, logged and counted, and the last good
-input stays. Runtime parameter changes are validated before and applied after they are set
-(:mod:`riser_ros.ros.node_parameters`).
+:mod:`riser_ros.model.runs.pacing`) and publishes displacements, bending moments, tension and a
+marker; /diagnostics reports the solver health; /clock carries the simulated time unless the
+node itself runs on ``use_sim_time``. Inputs are validated (:mod:`riser_ros.ros.messages`,
+:mod:`riser_ros.model.solver.input_guard`): a bad message is rejected, logged and counted, and
+the last good input stays. Runtime parameter changes are validated before and applied after they
+are set (:mod:`riser_ros.ros.node_parameters`).
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ import time
 from typing import Callable
 
 import numpy as np
-
 from builtin_interfaces.msg import Time
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
@@ -34,13 +33,11 @@ from std_srvs.srv import SetBool, Trigger
 
 from ..model import NonFiniteStateError, Simulator
 from ..model.config import NODE_NAME
-from ..model.fatigue_monitor import FatigueMonitor, FatigueState
-from ..model.hydrodynamics import configured_current
-from ..model.input_guard import RejectionCounter, guarded
-from ..model.pacing import Pacer
-from ..model.plausibility import implausibility
-from ..model.tick_budget import run_within
-from ..model.viv_monitor import VivMonitor, VivState
+from ..model.fatigue import FatigueMonitor, FatigueState
+from ..model.loads import configured_current
+from ..model.runs import Pacer, run_within
+from ..model.solver import RejectionCounter, guarded, implausibility
+from ..model.viv import VivMonitor, VivState
 from ..recording.output_messages import OutputEncoder
 from ..recording.recorder_process import NODE_MAX_UNSENT, open_run_recorder
 from ..recording.run_recorder import SOURCE_NODE, RunRecorder, run_name
@@ -52,9 +49,9 @@ from .callback_faults import CallbackFaults, refuse_service
 from .interface import create_publisher, create_subscriptions
 from .node_parameters import ParameterBridge
 from .parameter_service import GuardedParameterService
+from .parameters import CURRENT_KEYS
 from .recording_control import RecordingControl
 from .security import quiet_teardown, security_failure
-from .parameters import CURRENT_KEYS
 
 #: Shortest interval [s] between two repeated warnings.
 LOG_THROTTLE = 2.0

@@ -41,7 +41,7 @@ from typing import Any, Mapping
 
 from ..model.bounded_yaml import load_file
 from ..model.config import Config, ConfigError, declarations, load_config, to_dict
-from ..model.run_size import MAX_CASES, RunSizeError, check_run_size
+from ..model.runs import MAX_CASES, RunSizeError, check_run_size
 
 __all__ = ["SweepError", "Case", "Sweep", "load_sweep", "sweep_from_dict", "case_key",
            "PROBABILITY_TOLERANCE", "MAX_CASES"]
@@ -109,7 +109,7 @@ def _overrides(value: Any, key: str, known: set[str]) -> dict[str, Any]:
     for k in value:
         if k not in known:
             raise SweepError(f"{key}.{k}: unknown configuration key (dotted names as in "
-                             "the README's table, e.g. current.speed)")
+                             "docs/configuration.md, e.g. current.speed)")
     return dict(value)
 
 
