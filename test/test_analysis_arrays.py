@@ -16,7 +16,7 @@ from riser_ros.analysis.envelopes import (component_summary, displacement_compon
                                           stress_peak)
 from riser_ros.analysis.export import csv_columns
 from riser_ros.analysis.inputs import input_statistics, zero_order_hold
-from riser_ros.analysis.spectra import sample_grid, segment_length
+from riser_ros.analysis.spectra import longest_stretch, sample_grid, segment_length
 from riser_ros.analysis.transfer import transfer_function
 from riser_ros.model import Config, Riser
 from riser_ros.model.runs.response import dominant_frequency
@@ -124,6 +124,23 @@ def test_segment_length_and_grid():
     assert sample_grid(regular).fs == pytest.approx(50.0, rel=1e-9)
     jitter = regular + np.r_[0.0, 0.005, np.zeros(98)]
     assert sample_grid(jitter).resampled
+
+
+@pytest.mark.parametrize("times, samples, gaps, longest, at", [
+    (0.02 * np.arange(10), (0, 10), 0, 0.0, None),                         # no gap
+    (0.02 * np.r_[0:4, 9:20], (4, 15), 1, 0.12, 0.06),                   # 6 intervals: a gap
+    (0.02 * np.r_[0:4, 6:20], (0, 18), 0, 0.0, None),                    # 3 intervals: none
+    (np.r_[0.02 * np.arange(6), 5.0 + 0.02 * np.arange(3), 9.0 + 0.02 * np.arange(2)],
+     (0, 6), 2, 4.9, 0.1),                                               # two gaps
+    (np.array([0.0, 0.02]), (0, 2), 0, 0.0, None),                       # too short to tell
+])
+def test_longest_stretch(times, samples, gaps, longest, at):
+    """Gaps are intervals over GAP_FACTOR (4) median intervals; the longest stretch between
+    them is returned with the count and the longest gap [s] and where it starts [s]."""
+    s = longest_stretch(times)
+    assert (s.samples.start, s.samples.stop, s.gaps) == (*samples, gaps)
+    assert s.longest_gap_s == pytest.approx(longest, abs=1e-12)
+    assert s.gap_at == (None if at is None else pytest.approx(at, abs=1e-12))
 
 
 @pytest.mark.parametrize("offset", [0.0, 0.26, 0.5, 0.74])

@@ -329,6 +329,32 @@ def test_compare_two_runs(run, summary, tmp_path):
         pytest.approx(0.0, abs=1e-12)
 
 
+@pytest.mark.parametrize("pause_s", [10.0, 0.5])
+def test_a_recording_with_a_gap_is_analysed_over_its_longest_stretch(run, tmp_path, pause_s):
+    """The run with a pause after t = 60 s (a node paused, or stalled in a tick: every later
+    sample ``pause_s`` late): the analysis takes the longest stretch without a gap (t = 5 ..
+    60 s, after the 5 s transient), says so in a warning, and its figures are those of that
+    stretch: the RMS equals numpy's over the same samples, the dominant frequency is within a
+    bin of f1 and the spectrogram's windows stay inside the stretch."""
+    cfg, arrays, _ = run
+    late = arrays.time + np.where(arrays.time > 60.0 + 1e-9, pause_s, 0.0)
+    cur_t, cur = arrays.inputs["current"]
+    paused = RunArrays(late, arrays.displacement, arrays.elevation, arrays.bending_moment,
+                       arrays.tension, {"current": (late.copy(), cur)})
+    path = record_arrays(paused, cfg, "paused", tmp_path / "runs", epoch_ns=1_000_000_000)
+    out = analyze(path, tmp_path / "out", progress=False)
+    stretch = (arrays.time >= TRANSIENT - 1e-9) & (arrays.time <= 60.0 + 1e-9)
+    assert out["samples_analysed"] == int(stretch.sum())
+    assert out["analysis_window_s"] == pytest.approx([TRANSIENT, 60.0], abs=1e-6)
+    assert any("1 gap(s)" in w and f"{pause_s + 1.0 / FS:.3g} s" in w for w in out["warnings"])
+    inline = arrays.displacement[stretch][:, :, 0]
+    rms = np.sqrt(np.mean((inline - inline.mean(axis=0)) ** 2, axis=0))
+    assert out["displacement"]["inline"]["max_rms_m"] == pytest.approx(rms.max(), rel=1e-9)
+    assert abs(out["dominant_frequency_hz"]["inline"] - TONES[0][0]) <= \
+        out["dominant_frequency_resolution_hz"]
+    assert Path(out["files"]["plots"]["spectrogram"]).is_file()
+
+
 def test_truncated_recording_is_salvaged(run, tmp_path, capsys):
     """A copy cut at 60 % of its bytes (no summary, no footer, half a chunk): the loader reads
     what survives, says how much, and the samples it returns are the first ones written."""

@@ -15,13 +15,17 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-__all__ = ["SampleGrid", "sample_grid", "on_grid", "segment_length", "spectrogram"]
+__all__ = ["SampleGrid", "Stretch", "longest_stretch", "sample_grid", "on_grid", "segment_length",
+           "spectrogram"]
 
 #: Relative spread of the sample intervals beyond which a series is resampled onto a grid.
 JITTER_TOLERANCE = 0.01
 #: A uniform grid may hold at most this many times the samples it is made from [-] (more: a
 #: long gap or a damaged time stamp, which interpolation would only paper over).
 MAX_GRID_FACTOR = 4
+#: An interval longer than this many median intervals is a gap [-]: the node was paused or
+#: stalled (a tick longer than its budget steps the owed steps and publishes once).
+GAP_FACTOR = 4
 MIN_SEGMENT = 16
 
 
@@ -55,6 +59,36 @@ def sample_grid(time: np.ndarray) -> SampleGrid:
                          "damaged time stamp; not resampled")
     n = int(math.floor(span / dt + 1e-9)) + 1
     return SampleGrid(dt, 1.0 / dt, t[0] + dt * np.arange(n), True)
+
+
+@dataclass(frozen=True)
+class Stretch:
+    """The longest run of samples without a gap: the slice of the series it is, the number of
+    gaps in the series and the longest gap [s] at ``gap_at`` [s] (0 and None: no gap)."""
+
+    samples: slice
+    gaps: int
+    longest_gap_s: float
+    gap_at: float | None
+
+
+def longest_stretch(time: np.ndarray) -> Stretch:
+    """The longest stretch of the sample times (n,) [s] whose intervals are at most
+    GAP_FACTOR times the median interval (the whole series when there is no gap; the first
+    of equally long stretches)."""
+    t = np.asarray(time, dtype=float)
+    if t.size < 3:
+        return Stretch(slice(0, t.size), 0, 0.0, None)
+    steps = np.diff(t)
+    dt = float(np.median(steps))
+    cuts = np.flatnonzero(steps > GAP_FACTOR * dt) if dt > 0 else np.empty(0, dtype=int)
+    if cuts.size == 0:
+        return Stretch(slice(0, t.size), 0, 0.0, None)
+    bounds = np.r_[0, cuts + 1, t.size]
+    k = int(np.argmax(np.diff(bounds)))
+    worst = int(cuts[np.argmax(steps[cuts])])
+    return Stretch(slice(int(bounds[k]), int(bounds[k + 1])), int(cuts.size),
+                   float(steps[worst]), float(t[worst]))
 
 
 def on_grid(grid: SampleGrid, time: np.ndarray, values: np.ndarray) -> np.ndarray:

@@ -24,7 +24,7 @@ from .envelopes import (Envelope, StressPeak, component_summary, displacement_co
                         moment_components, stress_peak, worst_node)
 from .fatigue import FatigueResult, fatigue_of
 from .inputs import input_on, input_statistics, mean_current_direction
-from .spectra import SampleGrid, on_grid, sample_grid, spectrogram
+from .spectra import SampleGrid, Stretch, longest_stretch, on_grid, sample_grid, spectrogram
 from .transfer import TransferFunction, transfer_function
 
 __all__ = ["TRANSFER_INPUTS", "TRANSFER_RESPONSES", "Analysis", "analyse", "plot_band", "riser_for",
@@ -95,6 +95,22 @@ def _window(time: np.ndarray, transient: float, warnings: list[str]) -> tuple[sl
     w = statistics_window(time, transient)
     warnings.extend(m for m in w.warnings if m not in warnings)
     return slice(w.start, None), w.transient_s
+
+
+def _gap_free(time: np.ndarray, keep: slice, warnings: list[str]) -> slice:
+    """The longest stretch without a gap of the samples ``time[keep]`` [s] (the statistics,
+    spectra and transfer function need one sample interval), a warning added if it is not all
+    of them."""
+    stretch: Stretch = longest_stretch(time[keep])
+    if not stretch.gaps:
+        return keep
+    start = keep.start or 0
+    out = slice(start + stretch.samples.start, start + stretch.samples.stop)
+    warnings.append(
+        f"{stretch.gaps} gap(s) in the samples (the longest {stretch.longest_gap_s:.3g} s at "
+        f"t = {stretch.gap_at:.6g} s: the node was paused or a tick overran): analysed the "
+        f"longest stretch without one, t = {time[out.start]:.6g} .. {time[out.stop - 1]:.6g} s")
+    return out
 
 
 def dominant_response(xy: np.ndarray, direction: float, grid: SampleGrid, riser: Riser,
@@ -231,6 +247,7 @@ def analyse(ds: Dataset, *, transient: float | None = None, transfer_input: str 
         return a
     keep, applied = _window(disp.time, skip, warnings)
     a.transient_s = applied
+    keep = _gap_free(disp.time, keep, warnings)
     t = disp.time[keep]
     direction = mean_current_direction(ds, t)
     # a window of one sample (a two-sample record) keeps the record's sample rate
@@ -266,11 +283,14 @@ def analyse(ds: Dataset, *, transient: float | None = None, transfer_input: str 
         values, source = input_on(ds, name, disp.time)
         if source == "recorded" and (not name.startswith("top_") or np.ptp(values) > 0):
             a.input_history[name.replace("_", " ")] = (values, unit)
-    full_grid = sample_grid(disp.time)
+    whole = longest_stretch(disp.time).samples       # a spectrogram does not span a gap
+    t_whole = disp.time[whole]
+    full_grid = sample_grid(t_whole)
     lowest = [f for f in (*a.natural_hz[:1], *s["dominant_frequency_hz"].values()) if f]
     for k, v in a.history.items():
-        a.spectrograms[k] = spectrogram(on_grid(full_grid, disp.time, v), full_grid.fs,
-                                        resolution_hz=min(lowest) / 4 if lowest else None)
+        f, tw, psd = spectrogram(on_grid(full_grid, t_whole, v[whole]), full_grid.fs,
+                                 resolution_hz=min(lowest) / 4 if lowest else None)
+        a.spectrograms[k] = (f, tw + (t_whole[0] - disp.time[0]), psd)
     if t.size >= MIN_SAMPLES:
         response = on_grid(grid, t, comps[transfer_response][:, a.worst])
         _transfer_section(ds, a, grid, response, transfer_response, transfer_input)
