@@ -15,6 +15,10 @@
 
 Signals: SIGINT or SIGTERM ends a command with 130 or 143; ``riser sim`` first finishes the
 recording it has begun, and ignores further signals while it does.
+
+Over 400 lines on purpose: one parser and the thin handler of each of the nine subcommands
+(each reads its flags and calls the library); one module keeps the flags, their help and the
+exit statuses in one place.
 """
 
 from __future__ import annotations

@@ -12,6 +12,9 @@ Thread and signal safety: ``write`` and ``close`` take no lock that the writer t
 (the queue is a ``collections.deque``, whose append/popleft are atomic, and the writer polls it),
 so ``close()`` may be called from a signal handler while the main thread is inside ``write``.
 The writer thread also finishes the file by itself when the main thread exits.
+
+Over 400 lines on purpose: the queue, the writer thread and the file rotation share the
+writer's state and its signal-safety argument above, which a split would scatter.
 """
 
 from __future__ import annotations

@@ -31,6 +31,9 @@ default) is process for the node and thread for ``riser sim``: a solver stepping
 faster than real time outruns a child that must also start up (about 0.45 s) and write five
 messages per sample in Python (measured: a 60 s run records at 0.40 x the speed of no
 recording in a child, 0.66 x with the thread).
+
+Over 400 lines on purpose: the parent's sender and the child's loop are the two ends of one
+pipe protocol, kept side by side.
 """
 
 from __future__ import annotations

@@ -10,6 +10,10 @@ node itself runs on ``use_sim_time``. Inputs are validated (:mod:`riser_ros.ros.
 :mod:`riser_ros.model.solver.input_guard`): a bad message is rejected, logged and counted, and
 the last good input stays. Runtime parameter changes are validated before and applied after they
 are set (:mod:`riser_ros.ros.node_parameters`).
+
+Over 400 lines: the constructor only wires; the rest are the callbacks of one node (tick,
+inputs, outputs, services), which share its pacer, publishers and recording. Messages,
+parameters, diagnostics, shutdown and the recording control are modules of their own.
 """
 
 from __future__ import annotations
