@@ -46,7 +46,7 @@ from ..recording.output_messages import OutputEncoder
 from ..recording.recorder_process import NODE_MAX_UNSENT, open_run_recorder
 from ..recording.run_recorder import SOURCE_NODE, RunRecorder, run_name
 from . import diagnostics as diag
-from . import heap
+from . import heap_freeze
 from . import messages as m
 from . import shutdown
 from .callback_faults import CallbackFaults, refuse_service
@@ -96,7 +96,7 @@ class RiserNode(Node):
         self._changes = 0             # inputs and parameter changes applied [-]
         self._last_reset: tuple[float, int] | None = None
         self._paused = False
-        self._switch_frozen = False   # the kernel switch's objects frozen (heap)
+        self._switch_frozen = False   # the kernel switch's objects frozen (heap_freeze)
         self._input_ns: dict[str, int] = {}
         self._recording = RecordingControl(self._open_recorder, self._elevations_into,
                                            self._now_ns, self.get_logger())
@@ -254,7 +254,7 @@ class RiserNode(Node):
             self._steps.add(time.perf_counter() - t0, ran)
             if self._sim.kernel_switch_time is not None and not self._switch_frozen:
                 self._switch_frozen = True
-                heap.freeze_new()   # the compiled kernel's objects: out of later collections
+                heap_freeze.freeze_new()   # the compiled kernel: out of later collections
             if ran < plan.steps:
                 self._pacer.unrun(plan.steps - ran)
                 publish = not self._pacer.as_fast_as_possible

@@ -33,7 +33,7 @@ from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions, install_signal_handlers
 
-from . import heap
+from . import heap_freeze
 
 #: The signals that stop an executable.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -126,7 +126,7 @@ def spin(node: Node, stop: StopRequest, executor: Executor | None = None) -> int
     if stop.signum is not None:
         return stop.exit_status
     executor = executor or rclpy.get_global_executor()
-    heap.settle()   # no full garbage collection inside a tick later
+    heap_freeze.settle()   # no full garbage collection inside a tick later
     try:
         # rclpy.spin(node, executor) but with a bounded wait: Jazzy's EventsExecutor returns
         # from spin_once only with a timeout (without one it blocks past the shutdown)
