@@ -1,4 +1,4 @@
-# riser_scenario schedule (riser_ros/schedule.py): scripted steps and ramps of the current and the
+# riser_scenario schedule (riser_ros/model/runs/schedule.py): scripted steps and ramps of the current and the
 # internal flow for riser_node, for the Delta Flume riser of config/riser.yaml.
 # Each event: from time t [s], go to the new value over `ramp` [s] (0 = a step), then hold.
 # Current: speed [m/s] towards direction [deg from +x, counter-clockwise] (ramped as a vector).

@@ -1,7 +1,7 @@
 """Issue 20, defect 9: the offline tools' configuration, attacked and fumbled.
 
 Each probe of the issue, as the command runs it (a subprocess with its address space capped
-at 2 GiB and a time bound): a clear one-line error and exit 2, never a traceback, a hang or
+at 3 GiB and a time bound): a clear one-line error and exit 2, never a traceback, a hang or
 gigabytes of memory; ``--flow -0.01@1`` is accepted. Then a seeded config fuzzer (probe
 class 4 of the issue, in small form): mutations of config/riser.yaml through ``riser static``
 in this process, each under a time bound, with the growth of the peak memory bounded.

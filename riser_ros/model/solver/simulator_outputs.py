@@ -168,7 +168,8 @@ class SimulatorOutputs:
     def band_current_limit(self, z_min: float | None = None, z_max: float | None = None
                            ) -> float:
         """The largest uniform current [m/s] over the band z_min..z_max [m] (default
-        current.z_min..z_max) admitted now
+        current.z_min..z_max) admitted now at the still-water top tension: exact without a top
+        spring, a lower bound with one (its tension rise stiffens the riser)
         (:meth:`~.static_admission.StaticAdmission.band_current_limit`)."""
         c, p = self.config.current, self.riser.props
         ramp = self._ramps.get("flow")
