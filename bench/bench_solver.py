@@ -200,6 +200,9 @@ def tension_variation_ratio(steps: int, repeats: int) -> tuple[float, float, flo
     return ratios[0], 1e6 * statistics.median(times[0]), ratios[1]
 
 
+#: The plain rows: no VIV, no top spring, dt = 1 ms (config/riser.yaml has both on since
+#: issue 19; the 800-element target of issue 21 was set on the plain riser).
+PLAIN = ["viv.enabled=false", "riser.top_spring=0.0", "solver.dt=0.001"]
 #: riser sim with VIV (the recording target's case): the Delta Flume riser, dt = 0.5 ms.
 VIV = ["viv.enabled=true", "solver.dt=0.0005"]
 
@@ -242,7 +245,8 @@ def main() -> None:
     args = ap.parse_args()
     st, rp = args.steps, args.repeats
     sizes = (100, 800) if args.quick else SIZES
-    print(f"riser_ros solver benchmark: dt = 1 ms, both planes + axial + drag, no VIV; median "
+    print(f"riser_ros solver benchmark: dt = 1 ms, both planes + axial + drag, no VIV, no top "
+          f"spring; median "
           f"of {rp} x {st} steps; compiled and numpy kernels timed in alternation")
     rates, numpy_rates = {}, {}
     for config, label in (("riser.yaml", "Delta Flume riser"),
@@ -251,7 +255,7 @@ def main() -> None:
         print(f"  {'elements':>8}  {'compiled/s':>10}  {'us/step':>7}  {'numpy/s':>8}  "
               f"{'compiled/numpy':>14}")
         for n_el in sizes:
-            c, n, ratio = ab(config, [f"solver.n_elements={n_el}", "solver.dt=0.001"],
+            c, n, ratio = ab(config, [*PLAIN, f"solver.n_elements={n_el}"],
                              max(st // max(n_el // 100, 1), 500), rp)
             rates[(config, n_el)] = c
             numpy_rates[(config, n_el)] = n
