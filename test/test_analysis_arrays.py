@@ -5,6 +5,8 @@ transfer-function estimator, CSV naming, comparison of summaries."""
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -19,7 +21,7 @@ from riser_ros.analysis.inputs import input_statistics, zero_order_hold
 from riser_ros.analysis.spectra import longest_stretch, sample_grid, segment_length
 from riser_ros.analysis.transfer import transfer_function
 from riser_ros.model import Config, Riser
-from riser_ros.model.runs.response import dominant_frequency
+from riser_ros.model.runs.response import dominant_frequency, welch_psd
 
 
 def _dataset(cfg: Config, inputs: dict, profiles=(), t_out=None) -> Dataset:
@@ -141,6 +143,35 @@ def test_longest_stretch(times, samples, gaps, longest, at):
     assert (s.samples.start, s.samples.stop, s.gaps) == (*samples, gaps)
     assert s.longest_gap_s == pytest.approx(longest, abs=1e-12)
     assert s.gap_at == (None if at is None else pytest.approx(at, abs=1e-12))
+
+
+@pytest.mark.parametrize("shape, nperseg", [((100,), 50), ((101,), 50), ((101, 3), 51),
+                                            ((64, 2, 3), 8), ((9,), 9), ((30,), 7)])
+def test_welch_psd_is_scipys_welch(shape, nperseg):
+    """The numpy Welch estimate of the live monitor against scipy.signal.welch (Hann,
+    half-overlapping segments, no detrend, density): frequencies exact, PSD to rounding
+    (spec 1e-12 of the peak; measured 6e-16), odd and even lengths and segments."""
+    x = np.random.default_rng(len(shape) * 100 + nperseg).standard_normal(shape)
+    f_ref, p_ref = signal.welch(x, fs=20.0, window="hann", nperseg=nperseg, axis=0,
+                                detrend=False)
+    f, p = welch_psd(x, 0.05, nperseg)
+    np.testing.assert_array_equal(f, f_ref)
+    np.testing.assert_allclose(p, p_ref, rtol=0, atol=1e-12 * np.abs(p_ref).max())
+
+
+def test_the_live_monitor_path_does_not_import_scipy_signal():
+    """Importing scipy.signal takes 0.9 s (scipy.special parses docstrings): in the node's
+    first VIV monitor update it stalled a tick for a second and dropped 700-1400 steps. The
+    node's modules and dominant_frequency leave it unimported (a fresh interpreter)."""
+    code = ("import sys, numpy as np; import riser_ros.ros.node; "
+            "from riser_ros.model.runs.response import dominant_frequency; "
+            "dominant_frequency(np.random.default_rng(0).standard_normal((200, 4)), 0.02); "
+            "print(sorted(m for m in ('scipy.signal', 'scipy.special', 'matplotlib') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
 
 
 @pytest.mark.parametrize("offset", [0.0, 0.26, 0.5, 0.74])

@@ -143,6 +143,28 @@ def split_directions(displacements: np.ndarray, current) -> tuple[np.ndarray, np
     return inline, cross
 
 
+def welch_psd(x: np.ndarray, dt: float, nperseg: int) -> tuple[np.ndarray, np.ndarray]:
+    """Welch's one-sided power spectral density of ``x`` (n_t, ...) [unit] sampled every
+    ``dt`` [s], as ``scipy.signal.welch(x, 1 / dt, "hann", nperseg, axis=0, detrend=False)``:
+    periodic Hann segments of ``nperseg`` samples overlapping by ``nperseg // 2``, their
+    periodograms averaged; frequency (nperseg // 2 + 1,) [Hz] and PSD (nperseg // 2 + 1, ...)
+    [unit^2/Hz]. In numpy because it runs in the node's ticks (the live VIV monitor), and
+    importing scipy.signal takes 0.9 s (its scipy.special parses docstrings), which a first
+    monitor update inside a 20 ms tick cannot wait for."""
+    x = np.asarray(x, dtype=float)
+    n = x.shape[0]
+    if not 1 <= nperseg <= n:
+        raise ValueError(f"nperseg {nperseg} outside 1..{n}")
+    step = nperseg - nperseg // 2
+    window = 0.5 - 0.5 * np.cos(2.0 * math.pi * np.arange(nperseg) / nperseg)
+    w = window.reshape((nperseg,) + (1,) * (x.ndim - 1))
+    starts = range(0, n - nperseg + 1, step)
+    power = sum(np.abs(np.fft.rfft(w * x[i:i + nperseg], axis=0)) ** 2 for i in starts)
+    psd = power / (len(starts) * np.sum(window**2) / dt)
+    psd[1:nperseg // 2 + (nperseg % 2)] *= 2.0     # one-sided: all but DC (and Nyquist)
+    return np.fft.rfftfreq(nperseg, dt), psd
+
+
 def dominant_frequency(signal: np.ndarray, dt: float) -> float:
     """Peak frequency [Hz] of the Welch spectrum (Hann, segments of half the series, half
     overlapping) of the fluctuation about the mean of ``signal`` (n_t,) or (n_t, n_nodes)
@@ -153,9 +175,7 @@ def dominant_frequency(signal: np.ndarray, dt: float) -> float:
         raise ValueError(f"{x.shape[0]} samples: too few for a spectrum")
     x = x - x.mean(axis=0)
     n = x.shape[0]
-    from scipy.signal import welch  # here: its import costs a start 0.5 to 1 s
-    freq, psd = welch(x, fs=1.0 / dt, window="hann", nperseg=min(max(n // 2, 8), n), axis=0,
-                      detrend=False)
+    freq, psd = welch_psd(x, dt, min(max(n // 2, 8), n))
     total = psd.reshape(psd.shape[0], -1).sum(axis=1)
     total[0] = 0.0
     if not np.any(total > 0):
