@@ -108,3 +108,23 @@ def test_with_the_axial_feedback_the_bar_carries_the_spring():
     t_static = sim.static_state().top_tension
     sim.advance(2.0)
     assert sim.effective_tension[-1] == pytest.approx(t_static, rel=1e-6)
+
+
+@pytest.mark.parametrize("kernel", ["compiled", "numpy"])
+def test_a_vessel_offset_step_that_blows_up_is_a_non_finite_state_and_a_reset_recovers(kernel):
+    """A 0.3 m step of the top pin with top.ramp_time 0 (an infinite top velocity) drives the
+    Delta Flume riser with its spring non-finite within a few steps; the spring's top tension
+    then is NaN. That must surface as NonFiniteStateError (which the node answers with one
+    reset), not as a refused input raised from every later step (the node then stepped
+    nothing, forever). The reset lands on the static state under the new offset: the top pin
+    at exactly 0.3 m, and the run goes on finite."""
+    from riser_ros.model.solver.simulator import NonFiniteStateError
+    sim = Simulator(load_config(CONFIG, ["current.speed=0.3", f"solver.kernel={kernel}"]))
+    sim.set_top_offset(0.3, 0.0)
+    with pytest.raises(NonFiniteStateError):
+        sim.advance(3.0)
+    sim.reset()
+    sim.advance(2.0)
+    d = sim.displacements
+    assert np.all(np.isfinite(d))
+    assert d[-1, 0] == pytest.approx(0.3, abs=1e-12)

@@ -82,7 +82,10 @@ class TopConfig(Section):
     offset_y: float = declare(0.0, "m", "mean offset of the top pin in y (vessel offset)",
                               "[-1e4, 1e4]", runtime=True)
     ramp_time: float = declare(0.0, "s", "time over which a new offset is reached, smoothly "
-                               "(0 = a step)", "[0, 1e6]", runtime=True)
+                               "(0 = a step: a step of more than a few tenths of a metre can "
+                               "drive the model non-finite, and the node then resets once to "
+                               "the static state under the new offset)", "[0, 1e6]",
+                               runtime=True)
     motion_amplitude: float = declare(0.0, "m", "amplitude A of the harmonic top motion "
                                       "A sin(2 pi t / T)", "[0, 1e4]")
     motion_period: float = declare(10.0, "s", "period T of the harmonic top motion",

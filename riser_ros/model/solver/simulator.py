@@ -168,7 +168,12 @@ class Simulator(SimulatorInputs, SimulatorOutputs):
         """Rebuild and refactor the matrices at a wall top tension [N] while the applied top
         tension keeps its value: for a load term carrying a varying tension explicitly
         (:mod:`~riser_ros.model.loads.tension_variation`). No acceleration jump is added (the
-        term carried the change); the hooks are told "top_tension"."""
+        term carried the change); the hooks are told "top_tension". A non-finite tension is a
+        state gone non-finite (the term computes it from the state, e.g. the top spring's
+        from the bow): NonFiniteStateError, which a reset recovers, as from a step."""
+        if not math.isfinite(top_tension):
+            raise NonFiniteStateError(f"the riser state became non-finite at t = "
+                                      f"{self.time:.6g} s (a top tension of {top_tension})")
         self._tension_offset = finite_number(top_tension, "top tension") - self._top_tension
         self._build()
         self._notify(CHANGE_TENSION)
