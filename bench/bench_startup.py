@@ -44,6 +44,8 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "test"))
 from ros_domain import new_domain  # noqa: E402
 
+from riser_ros.model.solver.kernel_cache import end_compiles  # noqa: E402
+
 CONFIG = REPO / "config" / "riser.yaml"
 SCENARIO = REPO / "config" / "scenario.yaml"
 PREFIX = Path(sys.prefix)
@@ -102,17 +104,6 @@ def env_for(domain: int, cache: Path | None) -> dict[str, str]:
     if cache is not None:
         env["NUMBA_CACHE_DIR"] = str(cache)
     return env
-
-
-def kill_compiles(cache: Path) -> None:
-    """End the compile child a cold start left running (its pid is in the lock file)."""
-    for lock in cache.rglob("riser_ros_kernel.lock"):
-        text = lock.read_text().strip()
-        if text:
-            try:
-                os.kill(int(text), signal.SIGKILL)
-            except ProcessLookupError:
-                pass
 
 
 def _first_tick_ns(work: Path) -> int:
@@ -208,7 +199,7 @@ def main() -> None:
                 try:
                     first[e].append(to_first_step(e, cache, root / f"first_{r}_{e[:4]}")[0])
                 finally:
-                    kill_compiles(cache)
+                    end_compiles(cache)
                     shutil.rmtree(cache, ignore_errors=True)
                 step, output = to_first_step(e, None, root / f"later_{r}_{e[:4]}")
                 later[e].append(step)

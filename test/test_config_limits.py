@@ -9,10 +9,8 @@ in this process, each under a time bound, with the growth of the peak memory bou
 
 from __future__ import annotations
 
-import contextlib
 import random
 import resource
-import signal
 import subprocess
 import sys
 import time
@@ -23,6 +21,7 @@ import yaml
 
 from riser_ros.cli import main
 from riser_ros.model.config import load_config
+from time_bound import time_bound
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "config" / "riser.yaml"
@@ -123,23 +122,6 @@ def test_a_plain_exponent_is_a_number_and_a_quoted_one_is_text(tmp_path, capsys)
     quoted.write_text(plain.read_text().replace("1.2e3", "'1.2e3'"))
     assert main(["static", str(quoted)]) == 2
     assert "must be a number" in capsys.readouterr().err
-
-
-class Hung(BaseException):
-    """Raised by the alarm: the call exceeded its bound."""
-
-
-@contextlib.contextmanager
-def time_bound(seconds: float):
-    def alarm(signum, frame):
-        raise Hung(f"no answer within {seconds} s")
-    previous = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
 
 
 def _mutate(data: dict, rng: random.Random) -> object:

@@ -12,11 +12,9 @@ are printed (run with -s to see them).
 
 from __future__ import annotations
 
-import contextlib
 import io
 import resource
 import shutil
-import signal
 import struct
 import subprocess
 import sys
@@ -33,6 +31,7 @@ from riser_ros.analysis.replay import replay
 from riser_ros.cli import main
 from riser_ros.model import ConfigError
 from riser_ros.recording.repair import repair_recording
+from time_bound import Hung, time_bound
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "config" / "riser.yaml"
@@ -44,23 +43,6 @@ N_CASES = 240
 #: Time bound of one call [s]: a clean run of the three takes well under 0.5 s here.
 BOUND_S = 20
 CLEAN = (ValueError, OSError, ConfigError)
-
-
-class Hung(BaseException):
-    """Raised by the alarm: the call exceeded BOUND_S."""
-
-
-@contextlib.contextmanager
-def time_bound(seconds: float):
-    def alarm(signum, frame):
-        raise Hung(f"no answer within {seconds} s")
-    previous = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
 
 
 @pytest.fixture(scope="module")

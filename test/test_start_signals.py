@@ -35,6 +35,7 @@ import yaml
 from mcap.reader import make_reader
 from std_msgs.msg import Float64MultiArray
 
+from riser_ros.model.solver.kernel_cache import end_compiles
 from test_node_harness import CONFIG, STARTUP_TIMEOUT, Client, new_domain, ros_env
 from test_node_signals import NOISE, console_script, start_up_handler_in_place, \
     streamed_message_count
@@ -119,17 +120,6 @@ def _check_recordings(work: Path, log: str) -> int:
     return total
 
 
-def _kill_compile(cache: Path) -> None:
-    """End the compile child a cold start left running (its pid is in the lock file)."""
-    for lock in cache.rglob("riser_ros_kernel.lock"):
-        text = lock.read_text().strip()
-        if text:
-            try:
-                os.kill(int(text), signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-
-
 @pytest.mark.parametrize("exe", ["riser_node", "riser_sim"])
 def test_a_signal_at_any_moment_of_the_start_ends_it_within_1_s(tmp_path, exe):
     first = _first_step_time(exe, tmp_path / "calibration")
@@ -172,7 +162,7 @@ def test_a_signal_at_any_moment_of_the_start_ends_it_within_1_s(tmp_path, exe):
                 assert proc.returncode in allowed, what
                 _check_recordings(work, log)
     finally:
-        _kill_compile(cache)
+        end_compiles(cache)
     # the last instants found it running: a node that spins ends with 0; riser sim had begun
     # its recording
     last = [r for r in results if r[0] is None]

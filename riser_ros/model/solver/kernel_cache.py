@@ -38,6 +38,7 @@ import ast
 import fcntl
 import hashlib
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -260,6 +261,18 @@ def compile_running(lock: str) -> bool:
         return False
 
 
+def end_compiles(root: str | os.PathLike[str]) -> None:
+    """SIGKILL the compile children whose lock files lie under the directory ``root`` (each
+    lock file holds its child's pid): for a benchmark or test that leaves cold caches behind."""
+    for lock in Path(root).rglob(LOCK_NAME):
+        text = lock.read_text().strip()
+        if text:
+            try:
+                os.kill(int(text), signal.SIGKILL)
+            except (ProcessLookupError, ValueError):
+                pass
+
+
 def _lower() -> None:
     """In the child before exec: a lower priority, so a live run keeps its pace."""
     try:
@@ -271,7 +284,6 @@ def _lower() -> None:
 def _main() -> int:
     """The child (it holds the lock its parent took): compile the kernel for the config on
     stdin, through the simulator's own compile path."""
-    import signal
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     from ..config import config_from_yaml
     from .simulator import Simulator
