@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 import shutil
+import subprocess
 import tempfile
 from pathlib import Path
 from typing import Callable
@@ -91,3 +92,15 @@ def beam_frequency() -> Callable[[int, float, float, float, float], float]:
         return (n / (2.0 * length) * math.sqrt(tension / mass)
                 * math.sqrt(1.0 + n**2 * math.pi**2 * ei / (tension * length**2)))
     return f_n
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """A 256 KiB tmpfs: a real full disk for the recorder (the tests run as root in CI)."""
+    if os.geteuid() != 0:
+        pytest.fail("the full-disk test mounts a tmpfs and needs root (CI runs as root)")
+    d = tmp_path / "full"
+    d.mkdir()
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(d)], check=True)
+    yield d
+    subprocess.run(["umount", "-l", str(d)], check=False)

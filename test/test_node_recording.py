@@ -270,18 +270,6 @@ def test_a_second_sigint_during_shutdown_leaves_a_complete_recording(tmp_path, g
     assert summary is not None and summary.statistics.message_count > 50
 
 
-@pytest.fixture
-def tiny_disk(tmp_path):
-    """A 256 KiB tmpfs: a real full disk for the recorder (the tests run as root in CI)."""
-    if os.geteuid() != 0:
-        pytest.fail("the full-disk test mounts a tmpfs and needs root (CI runs as root)")
-    d = tmp_path / "full"
-    d.mkdir()
-    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(d)], check=True)
-    yield d
-    subprocess.run(["umount", "-l", str(d)], check=False)
-
-
 def test_full_disk_stops_the_recording_and_the_node_keeps_running(tiny_disk, tmp_path):
     domain = new_domain()
     node = NodeProcess(domain, {**PARAMS, "recording.directory": str(tiny_disk),

@@ -12,9 +12,7 @@ The tmpfs is mounted as test_node_recording.py's full-disk test does (the tests 
 from __future__ import annotations
 
 import json
-import os
 import signal
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -31,18 +29,6 @@ from tick_reference import EVERY_TICK, short, tick_counts, whole
 WRITERS = ["thread", "process"]
 SIM = ["--duration", "20", "--quiet", "--json", "--set", "recording.chunk_size=4096",
        "--set", "solver.n_elements=40"]
-
-
-@pytest.fixture
-def tiny_disk(tmp_path):
-    """A 256 KiB tmpfs: a real full disk for the recorder (the tests run as root in CI)."""
-    if os.geteuid() != 0:
-        pytest.fail("the full-disk test mounts a tmpfs and needs root (CI runs as root)")
-    d = tmp_path / "full"
-    d.mkdir()
-    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(d)], check=True)
-    yield d
-    subprocess.run(["umount", "-l", str(d)], check=False)
 
 
 def fill(disk: Path) -> None:
