@@ -128,3 +128,21 @@ def test_a_vessel_offset_step_that_blows_up_is_a_non_finite_state_and_a_reset_re
     d = sim.displacements
     assert np.all(np.isfinite(d))
     assert d[-1, 0] == pytest.approx(0.3, abs=1e-12)
+
+
+def test_the_spring_fixed_point_ends_at_the_rounding_floor():
+    """The NDP riser (config/ndp_riser.yaml, 3.5 kN/m spring) at 1.9 m/s with the generic
+    set's C_D: the secant bracket of T = T_0 + k_s dL(T) closed to a few ulps while the residual,
+    at the rounding floor of the shortening, stayed above 1e-12 T_0, and the static solve
+    raised 'did not converge' (one case of the NDP validation sweep failed on it). It returns
+    the root: T - T_0 - k_s dL within 1e-9 T_0 (the bracket's width is ulps; the floor of the
+    shortening's rounding is about 1e-12 T_0)."""
+    cfg = load_config(CONFIG.parent / "ndp_riser.yaml",
+                      ["viv.enabled=true", "viv.coefficients=generic", "current.speed=1.9"])
+    riser = Simulator(cfg).riser
+    st = riser.static_state()
+    t0 = cfg.riser.top_tension
+    k = series_stiffness(riser)
+    dl = geometric_shortening(riser, st.transverse)
+    assert st.top_tension - t0 - k * dl == pytest.approx(0.0, abs=1e-9 * t0)
+    assert st.top_tension > t0

@@ -114,21 +114,26 @@ def _spring_fixed_point(riser: Riser, t0: float, k_s: float, transverse, u0: np.
     if g_lo == 0.0:
         return lo, u_lo
     side = 0
+    r_lo, r_hi = g_lo, g_hi          # the true residuals (g_lo, g_hi get the Illinois halving)
     for _ in range(200):
-        if abs(g_hi) <= SPRING_TOLERANCE * t0:
+        if abs(r_hi) <= SPRING_TOLERANCE * t0:
             return hi, u_hi
-        if abs(g_lo) <= SPRING_TOLERANCE * t0:
+        if abs(r_lo) <= SPRING_TOLERANCE * t0:
             return lo, u_lo
+        if hi - lo <= 4.0 * np.spacing(hi):
+            # the bracket is a few ulps wide: g is at its rounding floor (the shortening of a
+            # solve), which can lie above the tolerance; the better end is the root
+            return (hi, u_hi) if abs(r_hi) <= abs(r_lo) else (lo, u_lo)
         t = hi - g_hi * (hi - lo) / (g_hi - g_lo)
         u = transverse(t)
         gt = g(t, u)
         if gt > 0:
-            hi, g_hi, u_hi = t, gt, u
+            hi, g_hi, r_hi, u_hi = t, gt, gt, u
             if side == 1:
                 g_lo *= 0.5
             side = 1
         else:
-            lo, g_lo, u_lo = t, gt, u
+            lo, g_lo, r_lo, u_lo = t, gt, gt, u
             if side == -1:
                 g_hi *= 0.5
             side = -1
