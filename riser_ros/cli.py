@@ -27,6 +27,7 @@ if __name__ == "__main__":  # run as a program: Ctrl-C during the imports ends i
     from .ros import startup
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -184,12 +185,11 @@ def cmd_sim(args: argparse.Namespace) -> int:
     progress = _sim_progress(args.duration, enabled=not args.quiet)
     live = _sim_live(cfg, args)
     rec = None
-    # the recording is begun whole or not at all: a signal waits until it is (milliseconds),
-    # then the finally below finishes it
-    unblocked = signal.pthread_sigmask(signal.SIG_BLOCK, (signal.SIGINT, signal.SIGTERM))
     try:
-        rec = _sim_recording(cfg, args)
-        signal.pthread_sigmask(signal.SIG_SETMASK, unblocked)
+        # the recording is begun whole or not at all: a signal waits until it is
+        # (milliseconds), then the finally below finishes it
+        with _signals_deferred():
+            rec = _sim_recording(cfg, args)
         result: RunResult = run_simulation(
             cfg, args.duration, events, sample_rate=args.sample_rate, progress=progress,
             on_sample=_hooks(live and live.on_sample, rec and rec.on_sample),
@@ -198,7 +198,6 @@ def cmd_sim(args: argparse.Namespace) -> int:
             max_steps=args.max_steps, max_bytes=args.max_memory * 2**20,
             kernel_compile="background")   # a cold Numba cache: start on numpy at once
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, unblocked)
         try:
             status = rec.close() if rec is not None else None
         finally:
@@ -532,10 +531,34 @@ def _ignore(signum: int, frame) -> None:
     """Further signals while a stopped command finishes (its recording) do nothing."""
 
 
+#: A signal that came while ``_signals_deferred`` held it back (its number), or None.
+_DEFERRED: dict[str, int | None] = {"held": None, "deferring": False}
+
+
 def _interrupt(signum: int, frame) -> None:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _ignore)
+    if _DEFERRED["deferring"]:
+        _DEFERRED["held"] = signum       # raised when the section ends
+        return
     raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def _signals_deferred():
+    """A section a signal must not cut (the recording's directory made, its file not yet):
+    SIGINT or SIGTERM during it is raised (Interrupted) as the section ends. (Blocking the
+    signals in the main thread is not enough: a process-directed signal goes to any thread
+    that does not block it, e.g. a BLAS thread, and Python then runs the handler in the main
+    thread at its next bytecode check, inside the section.)"""
+    _DEFERRED["deferring"] = True
+    try:
+        yield
+    finally:
+        _DEFERRED["deferring"] = False
+        held, _DEFERRED["held"] = _DEFERRED["held"], None
+    if held is not None:
+        raise Interrupted(held)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
