@@ -20,10 +20,11 @@ def unfrozen():
 
 
 def test_settle_freezes_the_long_lived_objects(unfrozen):
-    tracked = len(gc.get_objects())
+    gc.collect()                       # what survives a full collection: the long-lived heap
+    tracked = len(gc.get_objects())    # (in a suite, earlier tests' garbage is gone now)
     assert tracked > 50_000            # rclpy + NumPy + SciPy + the node: a heap worth freezing
     heap_freeze.settle()
-    assert gc.get_freeze_count() >= 0.9 * tracked
+    assert gc.get_freeze_count() >= 0.99 * tracked
     assert len(gc.get_objects()) <= 0.01 * tracked   # what a full collection still walks
 
 
